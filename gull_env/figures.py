@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm  # noqa: E402
 
 PATTERN_COLOURS = ("#1f5fbf", "#2ca02c", "#f2c80f")  # falling blue, up and down green, somersault yellow
 
@@ -100,8 +100,8 @@ def bifurcation_figure(path, r, label):
 
 def j_map_figure(path, r, label):
     fig, ax = plt.subplots(figsize=(6.4, 5))
-    im = ax.imshow(r.J, origin="lower", extent=_grid_extent(r), cmap="viridis", aspect="auto", interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="J [m]")
+    im = ax.imshow(r.J, origin="lower", extent=_grid_extent(r), cmap="viridis", norm=LogNorm(), aspect="auto", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="J [m] (log scale)")
     ax.plot(r.best_fit[1], r.best_fit[0], "r*", ms=12, label=f"min J = {r.best_J:.3f} m at ({r.best_fit[0]:g}, {r.best_fit[1]:g})")
     ax.set_xlabel("C_d_max [-]")
     ax.set_ylabel("C_l_max [-]")

@@ -29,7 +29,7 @@ from .params import TABLE1_V0_MPS, GullParams
 __all__ = ["accel", "rk4_step", "simulate", "Trajectory", "stage_times", "n_steps_for"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accel(vx, vz, wx, wz, cl, cd, k, g):
     """Acceleration (a_x', a_z) [m/s^2] of the point-mass gull (Eqs. 4-7)."""
     ux = vx - wx
@@ -38,7 +38,7 @@ def accel(vx, vz, wx, wz, cl, cd, k, g):
     return -k * speed * (cd * ux + cl * uz), k * speed * (cl * ux - cd * uz) - g
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_step(x, z, vx, vz, h, cl0, cd0, clm, cdm, cl1, cd1, wx0, wz0, wxm, wzm, wx1, wz1, k, g):
     """One classical RK4 step of length ``h`` [s].
 

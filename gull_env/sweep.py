@@ -127,46 +127,50 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
     n_traj = cls.size
     n_blocks = (n_traj + _LANES - 1) // _LANES
     for blk in prange(n_blocks):
-        xs = np.empty((_LANES, n_steps + 1))
-        zs = np.empty((_LANES, n_steps + 1))
-        x = np.empty(_LANES)
-        z = np.empty(_LANES)
-        vx = np.empty(_LANES)
-        vz = np.empty(_LANES)
-        sl = np.empty(_LANES)
-        sd = np.empty(_LANES)
-        neg_vx = np.zeros(_LANES, np.bool_)
-        pos_vz = np.zeros(_LANES, np.bool_)
+        # path[n, j] = x' and path[n, L + j] = z of lane j after step n
+        path = np.empty((n_steps + 1, 2 * _LANES))
+        # one array for all lane state, rows of L: x, z, vx, vz, C_l_max, C_d_max,
+        # min v_x', max v_z. Keeping the compute loop free of stores to other
+        # arrays lets LLVM prove no aliasing and vectorise it across lanes.
+        st = np.empty(8 * _LANES)
         for j in range(_LANES):
             b = min(blk * _LANES + j, n_traj - 1)
-            sl[j] = cls[b]
-            sd[j] = cds[b]
-            x[j], z[j], vx[j], vz[j] = state0[0], state0[1], state0[2], state0[3]
-            xs[j, 0] = x[j]
-            zs[j, 0] = z[j]
-            neg_vx[j] = vx[j] < 0.0
-            pos_vz[j] = vz[j] > 0.0
+            st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = state0[0], state0[1], state0[2], state0[3]
+            st[4 * _LANES + j] = cls[b]
+            st[5 * _LANES + j] = cds[b]
+            st[6 * _LANES + j] = state0[2]
+            st[7 * _LANES + j] = state0[3]
+            path[0, j] = state0[0]
+            path[0, _LANES + j] = state0[1]
         for n in range(n_steps):
             i = 2 * n
             l0, lm, l1 = f_l[i], f_l[i + 1], f_l[i + 2]
             d0, dm, d1 = f_d[i], f_d[i + 1], f_d[i + 2]
             for j in range(_LANES):
-                x[j], z[j], vx[j], vz[j] = rk4_step(
-                    x[j], z[j], vx[j], vz[j], h,
-                    sl[j] * l0, sd[j] * d0 + cd0, sl[j] * lm, sd[j] * dm + cd0,
-                    sl[j] * l1, sd[j] * d1 + cd0,
+                sl = st[4 * _LANES + j]
+                sd = st[5 * _LANES + j]
+                x, z, vx, vz = rk4_step(
+                    st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j], h,
+                    sl * l0, sd * d0 + cd0, sl * lm, sd * dm + cd0, sl * l1, sd * d1 + cd0,
                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k, g,
                 )
-                xs[j, n + 1] = x[j]
-                zs[j, n + 1] = z[j]
-                neg_vx[j] |= vx[j] < 0.0
-                pos_vz[j] |= vz[j] > 0.0
+                st[j] = x
+                st[_LANES + j] = z
+                st[2 * _LANES + j] = vx
+                st[3 * _LANES + j] = vz
+                st[6 * _LANES + j] = min(st[6 * _LANES + j], vx)
+                st[7 * _LANES + j] = max(st[7 * _LANES + j], vz)
+            row = path[n + 1]
+            for j in range(_LANES):
+                row[j] = st[j]
+                row[_LANES + j] = st[_LANES + j]
         for j in range(_LANES):
             b = blk * _LANES + j
             if b < n_traj:
-                pattern[b] = 2 if neg_vx[j] else (1 if pos_vz[j] else 0)
-                cost[b] = nearest_x_cost(xs[j], zs[j], xd, zd)
-                final[b, 0], final[b, 1], final[b, 2], final[b, 3] = x[j], z[j], vx[j], vz[j]
+                pattern[b] = 2 if st[6 * _LANES + j] < 0.0 else (1 if st[7 * _LANES + j] > 0.0 else 0)
+                cost[b] = nearest_x_cost(np.ascontiguousarray(path[:, j]), np.ascontiguousarray(path[:, _LANES + j]), xd, zd)
+                for c in range(4):
+                    final[b, c] = st[c * _LANES + j]
 
 
 @dataclass(frozen=True)

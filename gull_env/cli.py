@@ -33,6 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_reproduce)
+
+    from .kinematics_cli import add_track_parser  # `gull track` (field pipeline)
+
+    add_track_parser(sub)
     return parser
 
 

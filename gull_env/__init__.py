@@ -18,3 +18,18 @@ __all__ = [
     "Flight", "load_flight", "load_reference_flight", "save_flight", "simulate", "Trajectory",
     "sweep", "SweepResult", "__version__",
 ]
+
+
+def _register() -> None:
+    """Register GullLanding-v0 with Gymnasium (idempotent; runs on import)."""
+    from gymnasium.envs.registration import register, registry
+
+    if "GullLanding-v0" not in registry:
+        register(
+            id="GullLanding-v0",
+            entry_point="gull_env.env:GullLandingEnv",
+            vector_entry_point="gull_env.vector_env:GullLandingVectorEnv",
+        )
+
+
+_register()

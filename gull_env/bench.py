@@ -71,3 +71,86 @@ def bench_sweep(repeats: int = 7, ivp_every: int = 1, ivp_method: str = "RK45", 
         "best_fit_end_error_vs_dop853_m": err,
         "reproduce_median_s": statistics.median(rep), "reproduce_runs_s": rep,
     }
+
+
+def _single_sps(env_id: str, n_steps: int, seed: int = 0, **kwargs) -> float:
+    import gymnasium as gym
+
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    sps = n_steps / (time.perf_counter() - t0)
+    env.close()
+    return sps
+
+
+def _vector_sps(env_id: str, num_envs: int, n_steps: int, seed: int = 0) -> float:
+    import gymnasium as gym
+
+    venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    venv.reset(seed=seed)
+    venv.action_space.seed(seed)
+    for _ in range(5):  # warm-up (kernel load)
+        venv.step(venv.action_space.sample())
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        venv.step(venv.action_space.sample())
+    sps = num_envs * n_steps / (time.perf_counter() - t0)
+    venv.close()
+    return sps
+
+
+def substep_convergence(substeps: int, reference_dt: float = 0.00015, seconds: float = 3.0) -> float:
+    """End-point distance [m] between `substeps` per frame and steps of ~reference_dt.
+
+    Flies the nominal episode with the reference alpha trace held per frame
+    (ditching/landing disabled by moving the buoy far away and the water down).
+    """
+    import gull_env  # noqa: F401  (registers the env)
+    from .env import GullLandingEnv
+    from .flight import load_reference_flight
+
+    flight = load_reference_flight()
+    frame = 1 / 59.94
+    fine = max(1, int(round(frame / reference_dt)))
+    ends = []
+    for n in (substeps, fine):
+        env = GullLandingEnv(substeps=n, time_limit_s=seconds, buoy_m=(40.0, 5.0), water_z_m=-50.0, z_max_m=60.0, x_back_m=60.0)
+        env.reset(options={"nominal": True})
+        k = 0
+        while True:
+            _, _, term, trunc, _ = env.step(np.array([flight.alpha_at(k * frame)], np.float32))
+            k += 1
+            if term or trunc:
+                break
+        ends.append(np.array([env.state_dict["x_m"], env.state_dict["z_m"]]))
+    return float(np.hypot(*(ends[0] - ends[1])))
+
+
+def bench_env(repeats: int = 5, single_steps: int = 20000, vector_steps: int = 200, sizes=(1024, 4096)) -> dict:
+    """Steps per second of GullLanding-v0 against Pendulum-v1 and CartPole-v1, in one run."""
+    import gull_env  # noqa: F401
+
+    out = {"single": [], "vector": {n: [] for n in sizes}}
+    _single_sps("GullLanding-v0", 500)  # load compiled kernels
+    for _ in range(repeats):
+        ours = _single_sps("GullLanding-v0", single_steps)
+        peer = _single_sps("Pendulum-v1", single_steps)
+        out["single"].append({"gull_sps": ours, "pendulum_sps": peer, "ratio": ours / peer})
+        for n in sizes:
+            ours_v = _vector_sps("GullLanding-v0", n, vector_steps)
+            peer_v = _vector_sps("CartPole-v1", n, vector_steps)
+            out["vector"][n].append({"gull_sps": ours_v, "cartpole_sps": peer_v, "ratio": ours_v / peer_v})
+    med = lambda rows, key: statistics.median(r[key] for r in rows)  # noqa: E731
+    summary = {
+        "single": {k: med(out["single"], k) for k in ("gull_sps", "pendulum_sps", "ratio")},
+        "vector": {n: {k: med(out["vector"][n], k) for k in ("gull_sps", "cartpole_sps", "ratio")} for n in sizes},
+        "runs": out,
+    }
+    summary["substep_error_m"] = substep_convergence(2)
+    return summary

@@ -75,7 +75,8 @@ class GullLandingEnv(gym.Env):
     alpha = 0.382 rad; the buoy top at the reference landing point (4.784, 0.936) m, the water
     at z = 0. `init_speed_frac`, `init_height_m`, `init_x_m`, `init_path_angle_rad` and
     `wind_random_mps` draw uniform perturbations (+-) from `self.np_random` in `reset`.
-    `reset(options={"nominal": True})` gives the exact nominal start with no random draw;
+    `reset(options={"nominal": True})` gives the exact nominal start: no random draw for the
+    start state, wind offset or turbulence (sensor noise, if configured, still applies);
     `options={"state": (x, z, vx, vz[, alpha]), "buoy": (x, z)}` override the start and buoy.
 
     ## Episode End

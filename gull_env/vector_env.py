@@ -137,10 +137,11 @@ class GullLandingVectorEnv(VectorEnv):
             self._wind[:] = frame_wind(cfg, self._state[:, 5], self._offset, self._turb)
         self._kernel(self._state, self._buoy, self._action, self._wind, self._kcfg, self._weights,
                      self._outcome, self._touchdown, self._terms, self._reward, self._obs)
-        if cfg.turbulence is not None:
-            noise = np.stack([rng.normal(size=2) for rng in self._rngs])
-            self._turb[:] = advance_turbulence(cfg, self._turb, noise)
         reset_now = np.flatnonzero(self._autoreset)
+        if cfg.turbulence is not None:  # sub-envs being reset draw their reset instead
+            live = np.flatnonzero(~self._autoreset)
+            noise = np.stack([self._rngs[i].normal(size=2) for i in live]) if live.size else np.zeros((0, 2))
+            self._turb[live] = advance_turbulence(cfg, self._turb[live], noise)
         code = self._outcome
         terminated = (code != FLYING) & (code != TIME_LIMIT)
         truncated = code == TIME_LIMIT

@@ -1,0 +1,27 @@
+"""GullLanding-v0 speed against Pendulum-v1 / CartPole-v1 (same run), and sub-step accuracy.
+
+Usage: python scripts/bench_env.py [--repeats 5] [--json out.json]
+"""
+
+import argparse
+import json
+
+from gull_env.bench import bench_env
+
+p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p.add_argument("--repeats", type=int, default=5)
+p.add_argument("--single-steps", type=int, default=20000)
+p.add_argument("--vector-steps", type=int, default=200)
+p.add_argument("--json", default=None)
+a = p.parse_args()
+r = bench_env(repeats=a.repeats, single_steps=a.single_steps, vector_steps=a.vector_steps)
+s = r["single"]
+print(f"single env, random actions + resets (median of {a.repeats}): GullLanding-v0 {s['gull_sps']:,.0f} steps/s, "
+      f"Pendulum-v1 {s['pendulum_sps']:,.0f} steps/s, ratio {s['ratio']:.2f} (target >= 1.0)")
+for n, v in r["vector"].items():
+    print(f"vector env N={n}: GullLanding-v0 {v['gull_sps']:,.0f} env-steps/s, CartPole-v1 {v['cartpole_sps']:,.0f}, "
+          f"ratio {v['ratio']:.2f} (target >= 0.3)")
+print(f"default 2 sub-steps vs dt=0.00015 s over a 3 s episode: {r['substep_error_m']:.2e} m (target <= 1e-3 m)")
+if a.json:
+    with open(a.json, "w") as fh:
+        json.dump(r, fh, indent=2, default=str)

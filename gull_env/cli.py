@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 __all__ = ["main"]
 
@@ -20,6 +21,31 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_train(args) -> int:
+    from agents.training import train
+
+    path = train(args.algo, seed=args.seed, timesteps=args.timesteps, out=args.out, tensorboard=args.tensorboard,
+                 progress=not args.no_progress, force=args.force)
+    meta = path.with_suffix(".json")
+    import json
+
+    wall = json.loads(meta.read_text())["wall_time_s"]
+    print(f"saved {path} and {meta} (training wall time {wall:.1f} s)")
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    from agents.evaluation import evaluate
+
+    names = [p.strip() for p in args.policies.split(",") if p.strip()]
+    scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+    res = evaluate(args.out, names, scenarios, args.episodes, model_dir=args.model_dir, force=args.force,
+                   progress=not args.no_progress)
+    print((Path(args.out) / "evaluation.md").read_text())
+    print(f"wrote {args.out}/evaluation.json, evaluation.md and figures ({res['wall_time_s']:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gull", description="gull-landing: the seagull landing study as software")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -33,6 +59,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("train", help="train an SB3 agent (PPO or SAC) on GullLanding-v0")
+    p.add_argument("--algo", required=True, choices=["ppo", "sac"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of agents/hyperparams/ALGO.yml")
+    p.add_argument("--out", default=None, help="model path (.zip; a .json of the exact configuration goes beside it); "
+                   "default runs/ALGO_GullLanding-v0.zip")
+    p.add_argument("--tensorboard", default=None, metavar="DIR", help="log to TensorBoard in DIR")
+    p.add_argument("--force", action="store_true", help="replace an existing model file")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("evaluate", help="landing accuracy of policies in the nominal/randomized/windy scenarios")
+    p.add_argument("--policies", default="seagull,ppo,sac,glide,flare", help="comma-separated (default: %(default)s)")
+    p.add_argument("--scenarios", default="nominal,randomized,windy", help="comma-separated (default: %(default)s)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per scenario (default: %(default)s)")
+    p.add_argument("--out", default="results/evaluate")
+    p.add_argument("--model-dir", default=None, help="directory with ppo_/sac_GullLanding-v0.zip (default: the committed agents/models)")
+    p.add_argument("--force", action="store_true", help="replace existing output files")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_evaluate)
 
     from .kinematics_cli import add_track_parser  # `gull track` (field pipeline)
 

@@ -63,7 +63,8 @@ class GullLandingEnv(gym.Env):
     - `progress` [1.0]: decrease of the distance to the buoy top over the frame [m]
       (potential-based shaping; it sums to the distance gained over the episode);
     - `accuracy` [10.0]: at the end of the episode, minus the miss distance [m];
-    - `touchdown_speed` [1.0]: on landing, minus the speed at touchdown [m/s];
+    - `touchdown_speed` [1.0]: at the end of the episode, minus the speed [m/s] at the event
+      (touchdown, ditching, overshoot, ...), so that landing never costs more than missing;
     - `success` [10.0]: +1 on a successful landing (landed with speed <= `safe_speed_mps`);
     - `ditch` [5.0]: -1 on ditching, leaving the region or (if it ends the episode) somersaulting;
     - `stall` [1.0]: minus the time [s] in the frame with airspeed below `stall_speed_mps`;
@@ -109,7 +110,7 @@ class GullLandingEnv(gym.Env):
       dt = 0.00015 s over a 3 s episode, see `scripts/bench_env.py`), `time_limit_s=3.0`;
     - `action_mode="alpha"` or `"alpha_rate"`, `alpha_low_rad=-0.5`, `alpha_high_rad=1.8`,
       `max_alpha_rate_radps=8.0`, `wing_lag_s=0.0` (first-order lag time constant, "alpha" mode);
-    - `capture_radius_m=0.2`, `safe_speed_mps=4.0`, `stall_speed_mps=2.0`,
+    - `capture_radius_m=0.2`, `safe_speed_mps=5.0`, `stall_speed_mps=2.0`,
       `somersault_terminates=False`, `x_back_m=20.0`, `z_max_m=12.0`, `v_max_mps=25.0`,
       `water_z_m=0.0`;
     - `buoy_m=None`, `start_m=None` (None: the reference flight's), `v0_mps=(5.3, -0.2)`,

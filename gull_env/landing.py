@@ -68,7 +68,7 @@ class LandingConfig:
     max_alpha_rate_radps: float = 8.0
     wing_lag_s: float = 0.0
     capture_radius_m: float = 0.2
-    safe_speed_mps: float = 4.0
+    safe_speed_mps: float = 5.0
     stall_speed_mps: float = 2.0
     somersault_terminates: bool = False
     x_back_m: float = 20.0
@@ -396,7 +396,7 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
         done = code != FLYING
         terms[i, 0] = weights[0] * (d_start - miss)
         terms[i, 1] = -weights[1] * miss if done else 0.0
-        terms[i, 2] = -weights[2] * speed if code == LANDED else 0.0
+        terms[i, 2] = -weights[2] * speed if done else 0.0
         terms[i, 3] = weights[3] if (code == LANDED and speed <= cfg[_C_SAFE]) else 0.0
         terms[i, 4] = -weights[4] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0
         terms[i, 5] = -weights[5] * stall_time

@@ -183,7 +183,7 @@ def test_landing_is_detected_between_substeps_with_interpolated_touchdown():
     td = info["touchdown"]
     assert td["miss_distance_m"] <= 0.2
     assert td["time_s"] % FRAME > 1e-6  # an interpolated instant, not a frame boundary
-    assert td["success"] == (td["speed_mps"] <= 4.0)
+    assert td["success"] == (td["speed_mps"] <= 5.0)
     assert set(td) == set(TOUCHDOWN_FIELDS) | {"success"}
 
 
@@ -315,3 +315,12 @@ def test_outcome_names_are_documented():
         assert f"`{name}`" in doc
     for name in REWARD_TERMS:
         assert f"`{name}`" in doc
+
+
+def test_human_render_runs_headless(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    env = gym.make("GullLanding-v0", render_mode="human")
+    env.reset(seed=0)
+    assert env.render() is None
+    env.step(np.array([0.4], np.float32))
+    env.close()

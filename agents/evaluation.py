@@ -1,0 +1,161 @@
+"""`gull evaluate`: landing accuracy of every policy in every scenario, and the figures."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .policies import HAND_POLICIES, make_policy
+from .scenarios import SCENARIO_SEEDS, SCENARIOS, scenario_kwargs
+
+__all__ = ["evaluate", "run_episodes", "POLICY_NAMES", "METRICS", "flare_onset_s"]
+
+POLICY_NAMES = ("seagull", "ppo", "sac", "glide", "flare")
+METRICS = ("success_rate", "landed_rate", "ditched_rate", "overshot_rate", "miss_median_m", "miss_p95_m",
+           "speed_median_mps", "n_episodes")
+OUTPUT_FILES = ("evaluation.json", "evaluation.md", "alpha_traces.png", "trajectories.png", "distributions.png")
+FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 + ~0.1 rad)
+
+
+def resolve_policies(names, model_dir=None) -> dict:
+    from .training import ALGOS, load_agent
+
+    out = {}
+    for name in names:
+        if name in HAND_POLICIES:
+            out[name] = make_policy(name)
+        elif name in ALGOS:
+            path = None if model_dir is None else Path(model_dir) / f"{name}_GullLanding-v0.zip"
+            out[name] = load_agent(name, path)
+        else:
+            raise ValueError(f"unknown policy {name!r}; known: {', '.join(POLICY_NAMES)}")
+    return out
+
+
+def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None, record: bool = True) -> dict:
+    """Run ``n_episodes`` first episodes in parallel in the batched env (episode k: seed + k)."""
+    from gull_env.landing import OUTCOMES
+    from gull_env.vector_env import GullLandingVectorEnv
+
+    kwargs = scenario_kwargs(scenario)
+    seed = SCENARIO_SEEDS[scenario] if seed is None else seed
+    venv = GullLandingVectorEnv(num_envs=n_episodes, **kwargs)
+    obs, _ = venv.reset(seed=seed, options={"nominal": True} if scenario == "nominal" else None)
+    n = n_episodes
+    live = np.ones(n, bool)
+    outcome = np.empty(n, dtype=object)
+    td = {k: np.full(n, np.nan) for k in ("miss_distance_m", "speed_mps", "time_s")}
+    success = np.zeros(n, bool)
+    xb, zb = venv.config.buoy_m
+    traces = [[(0.0, float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb))] for i in range(n)] if record else None
+    for _ in range(venv.config.max_frames + 1):
+        act, _ = policy.predict(obs, deterministic=True)
+        act = np.asarray(act, dtype=np.float32).reshape(n, 1)
+        act[~live] = 0.0
+        obs, _, term, trunc, info = venv.step(act)
+        ended = live & (term | trunc)
+        if record:
+            for i in np.flatnonzero(live):
+                traces[i].append((float(info["t_s"][i]), float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb)))
+        for i in np.flatnonzero(ended):
+            outcome[i] = info["outcome"][i]
+            for k in td:
+                td[k][i] = info["touchdown"][k][i]
+            success[i] = info["touchdown"]["success"][i]
+        live &= ~ended
+        if not live.any():
+            break
+    assert set(outcome) <= set(OUTCOMES)
+    return {"outcome": outcome, "success": success, **td, "traces": traces}
+
+
+def summarise(run: dict) -> dict:
+    n = len(run["outcome"])
+    rate = lambda name: float(np.mean(run["outcome"] == name))  # noqa: E731
+    return {
+        "success_rate": float(np.mean(run["success"])), "landed_rate": rate("landed"),
+        "ditched_rate": rate("ditched"), "overshot_rate": rate("overshot"),
+        "out_of_bounds_rate": rate("out_of_bounds"), "time_limit_rate": rate("time_limit"),
+        "miss_median_m": float(np.median(run["miss_distance_m"])), "miss_p95_m": float(np.percentile(run["miss_distance_m"], 95)),
+        "speed_median_mps": float(np.median(run["speed_mps"])), "n_episodes": n,
+    }
+
+
+def flare_onset_s(trace) -> float | None:
+    """First time [s] alpha exceeds FLARE_ALPHA_RAD in a (t, alpha, x, z) trace."""
+    for t, a, _, _ in trace:
+        if a > FLARE_ALPHA_RAD:
+            return t
+    return None
+
+
+def strategy(trace) -> dict:
+    """Numbers that describe a nominal episode's alpha strategy."""
+    arr = np.array(trace)
+    onset = flare_onset_s(trace)
+    before = arr[arr[:, 0] <= (onset if onset is not None else arr[-1, 0]), 1]
+    return {"flare_onset_s": onset, "alpha_mean_before_flare_rad": float(np.mean(before)),
+            "alpha_max_rad": float(arr[:, 1].max()), "episode_end_s": float(arr[-1, 0])}
+
+
+def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episodes: int = 100, *, model_dir=None,
+             force: bool = False, progress: bool = True, figures: bool = True) -> dict:
+    from tqdm.auto import tqdm
+
+    if not (isinstance(episodes, int) and episodes >= 1):
+        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    for s in scenarios:
+        scenario_kwargs(s)
+    out = Path(out_dir)
+    clash = [f for f in OUTPUT_FILES if (out / f).exists()]
+    if clash and not force:
+        raise FileExistsError(f"--out {out}: would overwrite {', '.join(clash)}; pass --force to replace them")
+    resolved = resolve_policies(policies, model_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict = {}
+    runs: dict = {}
+    t0 = time.perf_counter()
+    bar = tqdm(total=len(resolved) * len(scenarios), desc="gull evaluate", unit="run", disable=not progress)
+    for name, pol in resolved.items():
+        results[name] = {}
+        for s in scenarios:
+            run = run_episodes(pol, s, episodes)
+            runs[(name, s)] = run
+            results[name][s] = summarise(run)
+            bar.update()
+    bar.close()
+    strategies = {name: strategy(runs[(name, "nominal")]["traces"][0]) for name in resolved if (name, "nominal") in runs}
+    payload = dict(results)
+    (out / "evaluation.json").write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+    (out / "evaluation.md").write_text(markdown_table(results, strategies, episodes), encoding="utf-8")
+    if figures:
+        from . import eval_figures
+
+        eval_figures.alpha_figure(out / "alpha_traces.png", runs, list(resolved))
+        eval_figures.trajectory_figure(out / "trajectories.png", runs, list(resolved))
+        eval_figures.distribution_figure(out / "distributions.png", runs, list(resolved), scenarios)
+    (out / "strategies.json").write_text(json.dumps(strategies, indent=2) + "\n", encoding="utf-8")
+    return {"results": results, "strategies": strategies, "wall_time_s": time.perf_counter() - t0}
+
+
+def markdown_table(results: dict, strategies: dict, episodes: int) -> str:
+    lines = [f"# Landing evaluation ({episodes} episodes per scenario)", "",
+             "Reference start and buoy from the reference flight (a reconstruction, not measured data).", "",
+             "| policy | scenario | success | landed | ditched | overshot | miss median [m] | miss p95 [m] | speed median [m/s] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, per in results.items():
+        for s, m in per.items():
+            lines.append(f"| {name} | {s} | {m['success_rate']:.0%} | {m['landed_rate']:.0%} | {m['ditched_rate']:.0%} | "
+                         f"{m['overshot_rate']:.0%} | {m['miss_median_m']:.3f} | {m['miss_p95_m']:.3f} | {m['speed_median_mps']:.2f} |")
+    if strategies:
+        lines += ["", f"Strategy in the nominal episode (flare onset: alpha first above {FLARE_ALPHA_RAD} rad):", "",
+                  "| policy | alpha before flare [rad] | flare onset [s] | max alpha [rad] | episode end [s] |",
+                  "| --- | --- | --- | --- | --- |"]
+        for name, st in strategies.items():
+            onset = "never" if st["flare_onset_s"] is None else f"{st['flare_onset_s']:.3f}"
+            lines.append(f"| {name} | {st['alpha_mean_before_flare_rad']:.3f} | {onset} | {st['alpha_max_rad']:.3f} | {st['episode_end_s']:.3f} |")
+    return "\n".join(lines) + "\n"

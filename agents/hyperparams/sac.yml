@@ -1,0 +1,32 @@
+# rl-zoo3 format, keyed by env id:
+#   python -m rl_zoo3.train --algo sac --env GullLanding-v0 --gym-packages gull_env \
+#       --conf-file agents/hyperparams/sac.yml
+GullLanding-v0:
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
+    - agents.wrappers.ScaledObservation
+  env_kwargs:
+    init_speed_frac: 0.10
+    init_height_m: 0.2
+    init_path_angle_rad: 0.05235987755982988
+    wind_random_mps: 1.5
+    turbulence: light
+    # training reward: sharper on accuracy and touchdown speed than the env defaults
+    reward_weights:
+      accuracy: 30.0
+      touchdown_speed: 10.0
+      success: 20.0
+  n_envs: 1
+  n_timesteps: !!float 6e4
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.99
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: "dict(net_arch=[64, 64])"

@@ -1,0 +1,99 @@
+"""Hand-written policies with SB3's `predict` signature (so `evaluate_policy` takes them).
+
+Every policy returns alpha [rad], the raw action of GullLanding-v0 (action_mode="alpha").
+Observations are GullLanding-v0's: (x'-x'_b, z-z_b, v_x', v_z, alpha, time left).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["SeagullReplayPolicy", "GlidePolicy", "FlarePolicy", "make_policy", "HAND_POLICIES"]
+
+FRAME_S = 1 / 59.94
+
+
+class _Policy:
+    """Base: batch handling of SB3's predict(observation, state, episode_start, deterministic)."""
+
+    def __init__(self, time_limit_s: float = 3.0):
+        self.time_limit_s = float(time_limit_s)
+
+    def alpha(self, obs: np.ndarray) -> np.ndarray:  # obs (N, 6) -> alpha (N,)
+        raise NotImplementedError
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs.reshape(1, -1) if single else obs
+        if batch.shape[-1] != 6:
+            raise ValueError(f"observation must have 6 entries (GullLanding-v0), got shape {obs.shape}")
+        act = self.alpha(batch).astype(np.float32).reshape(-1, 1)
+        return (act[0] if single else act), state
+
+
+class SeagullReplayPolicy(_Policy):
+    """Feed a flight's alpha trace by episode time: the seagull's own control.
+
+    Episode time is read from the observation (time_limit_s - time left). Each frame
+    gets alpha at the frame's midpoint, which removes the half-frame delay of a
+    plain hold (see tests/test_env.py). Any flight from `load_flight` works.
+    """
+
+    def __init__(self, flight=None, time_limit_s: float = 3.0, frame_s: float = FRAME_S):
+        super().__init__(time_limit_s)
+        if flight is None:
+            from gull_env import load_reference_flight
+
+            flight = load_reference_flight()
+        self.flight = flight
+        self.frame_s = float(frame_s)
+
+    def alpha(self, obs):
+        t = self.time_limit_s - obs[:, 5]
+        return np.asarray(self.flight.alpha_at(self.flight.t[0] + t + 0.5 * self.frame_s), dtype=np.float64).reshape(-1)
+
+
+class GlidePolicy(_Policy):
+    """Constant alpha (default pi/8, the stall angle of the paper model)."""
+
+    def __init__(self, alpha_rad: float = math.pi / 8, time_limit_s: float = 3.0):
+        super().__init__(time_limit_s)
+        self.alpha_rad = float(alpha_rad)
+
+    def alpha(self, obs):
+        return np.full(obs.shape[0], self.alpha_rad)
+
+
+class FlarePolicy(_Policy):
+    """Glide, then flare: the first controller an engineer would write.
+
+    Until the buoy is within ``trigger_m`` (horizontally), steer the path towards a point
+    ``aim_above_m`` above the buoy top with a proportional law on the path angle around the
+    glide alpha; then pitch up sharply to ``flare_rad`` to shed speed.
+    """
+
+    def __init__(self, glide_rad: float = 0.33, gain: float = 1.5, aim_above_m: float = 0.25,
+                 trigger_m: float = 1.3, flare_rad: float = 1.4, time_limit_s: float = 3.0):
+        super().__init__(time_limit_s)
+        self.glide_rad, self.gain, self.aim_above_m = glide_rad, gain, aim_above_m
+        self.trigger_m, self.flare_rad = trigger_m, flare_rad
+
+    def alpha(self, obs):
+        dx, dz, vx, vz = obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3]
+        path = np.arctan2(vz, vx)
+        wanted = np.arctan2(-(dz - self.aim_above_m), np.maximum(-dx, 1e-3))
+        glide = np.clip(self.glide_rad + self.gain * (wanted - path), 0.0, math.pi / 8)
+        return np.where(-dx < self.trigger_m, self.flare_rad, glide)
+
+
+HAND_POLICIES = {"seagull": SeagullReplayPolicy, "glide": GlidePolicy, "flare": FlarePolicy}
+
+
+def make_policy(name: str, **kwargs):
+    """A hand-written policy by name (SB3 agents: see agents.training.load_agent)."""
+    if name not in HAND_POLICIES:
+        raise ValueError(f"unknown policy {name!r}; hand-written: {', '.join(HAND_POLICIES)}")
+    return HAND_POLICIES[name](**kwargs)

@@ -19,7 +19,7 @@ GullLanding-v0:
       touchdown_speed: 10.0
       success: 20.0
   n_envs: 1
-  n_timesteps: !!float 6e4
+  n_timesteps: !!float 1.2e5
   policy: MlpPolicy
   learning_rate: !!float 1e-3
   buffer_size: 100000

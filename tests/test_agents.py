@@ -1,0 +1,118 @@
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gull_env  # noqa: F401
+from agents import SCENARIOS, FlarePolicy, GlidePolicy, SeagullReplayPolicy, make_policy
+from agents.evaluation import METRICS, evaluate, run_episodes
+from gull_env import Flight, PaperCoefficients, load_reference_flight, save_flight, simulate
+from gull_env.cli import main
+from gull_env.vector_env import GullLandingVectorEnv
+
+FRAME = 1 / 59.94
+
+
+def test_replay_through_evaluate_policy_reproduces_simulate():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    flight = load_reference_flight()
+    kw = dict(buoy_m=(15.0, 0.5), time_limit_s=1.5)  # keep flying for the whole trace
+    venv = make_vec_env("GullLanding-v0", n_envs=1, env_kwargs=kw)
+    xb, zb = kw["buoy_m"]
+    path = []
+
+    def record(local, _globals):
+        if not local["dones"][0]:
+            obs = local["observations"][0]
+            path.append((1.5 - obs[5], obs[0] + xb, obs[1] + zb))
+
+    evaluate_policy(SeagullReplayPolicy(flight, time_limit_s=1.5), venv, n_eval_episodes=1, callback=record)
+    tr = simulate(flight.alpha_at, PaperCoefficients(2.25, 1.25), x0=flight.x[0], z0=flight.z[0])
+    assert len(path) >= 85
+    worst = max(math.hypot(x - np.interp(t, tr.t, tr.x), z - np.interp(t, tr.t, tr.z)) for t, x, z in path)
+    assert worst < 1e-3  # float32 observations: ~1e-6 m rounding; midpoint hold: ~5e-5 m
+
+
+def test_replay_on_vector_env_and_on_any_flight(tmp_path):
+    ref = load_reference_flight()
+    shifted = Flight(t=ref.t, x=ref.x, z=ref.z, theta=ref.theta + 0.1, phi=ref.phi, alpha=ref.alpha + 0.1)
+    mine = gull_env.load_flight(save_flight(tmp_path / "mine.csv", shifted))
+    venv = GullLandingVectorEnv(num_envs=4)
+    obs, _ = venv.reset(seed=0)
+    for k in range(5):
+        a_ref, _ = SeagullReplayPolicy(ref).predict(obs)
+        a_mine, _ = SeagullReplayPolicy(mine).predict(obs)
+        assert a_ref.shape == (4, 1) and a_ref.dtype == np.float32
+        np.testing.assert_allclose(a_ref[:, 0], ref.alpha_at((k + 0.5) * FRAME), atol=1e-6)
+        np.testing.assert_allclose(a_mine - a_ref, 0.1, atol=1e-5)
+        obs, *_ = venv.step(a_ref)
+
+
+def test_hand_policies_follow_the_predict_signature():
+    obs = np.array([-4.0, 0.5, 5.3, -0.2, 0.4, 2.0], np.float32)
+    for pol in (GlidePolicy(), FlarePolicy(), SeagullReplayPolicy()):
+        act, state = pol.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
+        assert act.shape == (1,) and state is None
+    assert GlidePolicy().predict(obs)[0][0] == pytest.approx(math.pi / 8)
+    near = obs.copy()
+    near[0] = -0.5
+    assert FlarePolicy().predict(near)[0][0] > FlarePolicy().predict(obs)[0][0] + 0.5  # flares near the buoy
+    with pytest.raises(ValueError, match="unknown policy"):
+        make_policy("hawk")
+
+
+def test_ppo_training_smoke_run_saves_a_loadable_model(tmp_path):
+    from agents.training import load_agent, train
+
+    path = train("ppo", seed=0, timesteps=2048, out=tmp_path / "ppo_GullLanding-v0.zip", progress=False)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["algo"] == "ppo" and meta["timesteps"] == 2048 and "env_kwargs" in meta and meta["wall_time_s"] > 0
+    agent = load_agent("ppo", path)
+    act, _ = agent.predict(np.zeros((3, 6), np.float32))
+    assert act.shape == (3, 1) and np.all((act >= -0.5) & (act <= 1.8))
+    with pytest.raises(FileExistsError, match="--force"):
+        train("ppo", timesteps=64, out=path, progress=False)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_committed_agents_land_in_the_randomized_scenario(algo):
+    from agents.training import load_agent
+
+    run = run_episodes(load_agent(algo), "randomized", 20, record=False)
+    assert np.mean(run["success"]) >= 0.9
+
+
+def test_gull_evaluate_end_to_end(tmp_path, capsys):
+    out = tmp_path / "ev"
+    assert main(["evaluate", "--policies", "seagull,glide,flare,ppo,sac", "--episodes", "5", "--out", str(out), "--no-progress"]) == 0
+    data = json.loads((out / "evaluation.json").read_text())
+    assert set(data) == {"seagull", "glide", "flare", "ppo", "sac"}
+    for per in data.values():
+        assert set(per) == set(SCENARIOS)
+        for m in per.values():
+            assert set(METRICS) <= set(m)
+            assert m["n_episodes"] == 5
+            for k in ("success_rate", "landed_rate", "ditched_rate", "overshot_rate"):
+                assert 0.0 <= m[k] <= 1.0
+    for name in ("evaluation.md", "alpha_traces.png", "trajectories.png", "distributions.png"):
+        assert (out / name).stat().st_size > 0
+    assert "| seagull | nominal |" in (out / "evaluation.md").read_text()
+
+
+def test_bad_names_and_missing_models_give_clear_errors(tmp_path, capsys):
+    with pytest.raises(ValueError, match="unknown policy 'hawk'"):
+        evaluate(tmp_path / "a", ["hawk"], ["nominal"], 1)
+    with pytest.raises(ValueError, match="unknown scenario 'storm'"):
+        evaluate(tmp_path / "b", ["glide"], ["storm"], 1)
+    with pytest.raises(FileNotFoundError, match="ppo_GullLanding-v0.zip"):
+        evaluate(tmp_path / "c", ["ppo"], ["nominal"], 1, model_dir=tmp_path)
+    assert main(["evaluate", "--policies", "sac", "--model-dir", str(tmp_path), "--out", str(tmp_path / "d")]) == 2
+    assert "no sac model file" in capsys.readouterr().err
+    bad = tmp_path / "ppo_GullLanding-v0.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="cannot load"):
+        evaluate(tmp_path / "e", ["ppo"], ["nominal"], 1, model_dir=tmp_path)

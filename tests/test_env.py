@@ -303,10 +303,10 @@ def test_rgb_render_and_record_video(tmp_path):
     assert frame.shape == (400, 800, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 4  # sky, water, buoy, trail, gull
     assert env.metadata["render_fps"] > 0
-    rec = RecordVideo(env, str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
+    rec = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     run_episode(rec, [0.39] * 300, seed=0)
     rec.close()
-    assert list(tmp_path.glob("*.mp4"))
+    assert list((tmp_path / "videos").glob("*.mp4"))
 
 
 def test_outcome_names_are_documented():

@@ -6,7 +6,6 @@ import math
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from .landing import (
     FLYING, LANDED, OUTCOMES, REWARD_TERMS, TIME_LIMIT, TOUCHDOWN_FIELDS, LandingConfig, advance_turbulence,
@@ -138,10 +137,7 @@ class GullLandingEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.render_mode = render_mode
         self.config = cfg = LandingConfig.from_kwargs(**kwargs)
-        a_lo, a_hi = cfg.action_bounds
-        self.action_space = spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32)
-        lo, hi = cfg.obs_bounds()
-        self.observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
+        self.action_space, self.observation_space = cfg.spaces()
         self._obs_lo, self._obs_hi = self.observation_space.low, self.observation_space.high
         self._kcfg = cfg.kernel_config()
         self._weights = cfg.weights_array()

@@ -225,6 +225,15 @@ class LandingConfig:
         hi = np.array([self.capture_radius_m + 1.0, span + 1.0, v, v, self.alpha_high_rad, self.time_limit_s])
         return lo, hi
 
+    def spaces(self):
+        """(action_space, observation_space) of one environment, float32 Boxes."""
+        from gymnasium import spaces
+
+        a_lo, a_hi = self.action_bounds
+        lo, hi = self.obs_bounds()
+        return (spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32),
+                spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32))
+
     def check_start(self, state, buoy, where: str) -> None:
         x, z, vx, vz = state[:4]
         xb, zb = buoy

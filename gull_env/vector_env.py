@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -43,10 +42,7 @@ class GullLandingVectorEnv(VectorEnv):
         self.num_envs = n = int(num_envs)
         self.render_mode = render_mode
         self.config = cfg = LandingConfig.from_kwargs(**kwargs)
-        a_lo, a_hi = cfg.action_bounds
-        self.single_action_space = spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32)
-        lo, hi = cfg.obs_bounds()
-        self.single_observation_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
+        self.single_action_space, self.single_observation_space = cfg.spaces()
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._kernel = frame_kernel_parallel if n >= _PARALLEL_FROM else frame_kernel

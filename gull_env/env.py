@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from .landing import (
-    FLYING, LANDED, OUTCOMES, REWARD_TERMS, TIME_LIMIT, TOUCHDOWN_FIELDS, LandingConfig, advance_turbulence,
+    FLYING, OUTCOMES, REWARD_TERMS, TIME_LIMIT, TOUCHDOWN_FIELDS, LandingConfig, advance_turbulence,
     frame_kernel, frame_wind, initial_state, write_obs,
 )
 
@@ -150,7 +150,7 @@ class GullLandingEnv(gym.Env):
         self._offset = np.zeros(2)
         self._turb = np.zeros(2)
         self._outcome = np.zeros(1, np.int64)
-        self._touchdown = np.zeros((1, 6))
+        self._touchdown = np.zeros((1, 7))
         self._terms = np.zeros((1, len(REWARD_TERMS)))
         self._reward = np.zeros(1)
         self._obs = np.zeros((1, 6), np.float32)
@@ -197,7 +197,7 @@ class GullLandingEnv(gym.Env):
         if code != FLYING:
             td = self._touchdown[0]
             info["touchdown"] = {name: float(td[m]) for m, name in enumerate(TOUCHDOWN_FIELDS)}
-            info["touchdown"]["success"] = bool(code == LANDED and td[1] <= cfg.safe_speed_mps)
+            info["touchdown"]["success"] = bool(td[6])
         if self.render_mode is not None:
             self._trail.append((float(self._state[0, 0]), float(self._state[0, 1])))
             if self.render_mode == "human":

@@ -14,7 +14,6 @@ Lines starting with ``#`` are comments (the provenance). At least 4 frames.
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path

@@ -34,10 +34,6 @@ DEFAULT_REWARD_WEIGHTS = {
 OBS_NAMES = ("dx_buoy_m", "dz_buoy_m", "vx_mps", "vz_mps", "alpha_rad", "time_left_s")
 TOUCHDOWN_FIELDS = ("miss_distance_m", "speed_mps", "vx_mps", "vz_mps", "alpha_rad", "time_s")
 
-# reference flight's first frame and landing point (a reconstruction; see gull_env.reconstruction)
-_REF_START = (0.0, 1.5)
-_REF_ALPHA0 = 0.38158501125816063
-
 # MIL-F-8785C low-altitude turbulence: wind speed at 20 ft [kt] for each intensity
 _W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
 _KT = 0.514444  # [m/s per knot]
@@ -48,7 +44,7 @@ def _reference_points():
     from .flight import load_reference_flight
 
     f = load_reference_flight()
-    return (float(f.x[0]), float(f.z[0])), f.landing_point, float(f.alpha[0]), f.v0
+    return (float(f.x[0]), float(f.z[0])), f.landing_point, float(f.alpha[0])
 
 
 @dataclass(frozen=True)
@@ -170,7 +166,7 @@ class LandingConfig:
         object.__setattr__(self, "reward_weights", weights)
         if not isinstance(self.params, GullParams):
             raise ValueError(f"params must be a GullParams, got {type(self.params).__name__}")
-        start, land, alpha0, _ = _reference_points()
+        start, land, alpha0 = _reference_points()
         if self.start_m is None:
             object.__setattr__(self, "start_m", start)
         if self.buoy_m is None:
@@ -282,9 +278,6 @@ class LandingConfig:
 # indices into the kernel's configuration vector
 (_C_MODE, _C_LO, _C_HI, _C_RATE, _C_LAG, _C_MODEL, _C_CL, _C_CD, _C_AS, _C_CD0, _C_K, _C_G, _C_DT, _C_NSUB, _C_R,
  _C_SAFE, _C_STALL, _C_SOM, _C_XBACK, _C_ZMAX, _C_VMAX, _C_WATER, _C_TLIM, _C_NFRAMES, _C_SIZE) = range(25)
-# state columns
-S_X, S_Z, S_VX, S_VZ, S_ALPHA, S_T, S_FRAME = range(7)
-N_STATE = 7
 
 
 @njit(cache=True)
@@ -310,8 +303,8 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
 
     state (N, 7): x, z, vx, vz, alpha, t, frame count -- updated in place.
     buoy (N, 2); action (N,) raw actions (finite); wind (N, 2) for this frame.
-    Outputs: outcome (N,) code of OUTCOMES; touchdown (N, 6) per TOUCHDOWN_FIELDS
-    (at the interpolated event, or at the frame end on truncation);
+    Outputs: outcome (N,) code of OUTCOMES; touchdown (N, 7) per TOUCHDOWN_FIELDS
+    (at the interpolated event, or at the frame end on truncation), then the success flag (1/0);
     terms (N, 7) weighted reward terms per REWARD_TERMS; reward (N,); obs (N, 6) float32.
     """
     mode = int(cfg[_C_MODE])
@@ -333,7 +326,6 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
             cmd = min(max(action[i], -cfg[_C_RATE]), cfg[_C_RATE])
         d_start = math.sqrt((x - xb) ** 2 + (z - zb) ** 2)
         code = FLYING
-        ev_s = 1.0
         stall_time = 0.0
         # end-of-event values
         ex, ez, evx, evz, ea, et = x, z, vx, vz, a0, t
@@ -382,7 +374,6 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
                     s_best, c_best = s, SOMERSAULT
             if c_best != FLYING:
                 code = c_best
-                ev_s = s_best
                 ex, ez = x + s_best * dx, z + s_best * dz
                 evx, evz = vx + s_best * (nvx - vx), vz + s_best * (nvz - vz)
                 ea = al0 + s_best * (al1 - al0)
@@ -401,12 +392,14 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
         outcome[i] = code
         touchdown[i, 0], touchdown[i, 1], touchdown[i, 2] = miss, speed, evx
         touchdown[i, 3], touchdown[i, 4], touchdown[i, 5] = evz, ea, et
+        success = code == LANDED and speed <= cfg[_C_SAFE]
+        touchdown[i, 6] = 1.0 if success else 0.0
         # ---- reward terms (weighted) ----
         done = code != FLYING
         terms[i, 0] = weights[0] * (d_start - miss)
         terms[i, 1] = -weights[1] * miss if done else 0.0
         terms[i, 2] = -weights[2] * speed if done else 0.0
-        terms[i, 3] = weights[3] if (code == LANDED and speed <= cfg[_C_SAFE]) else 0.0
+        terms[i, 3] = weights[3] if success else 0.0
         terms[i, 4] = -weights[4] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0
         terms[i, 5] = -weights[5] * stall_time
         terms[i, 6] = -weights[6] * (ea - a0) ** 2

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import time
 from pathlib import Path
 
@@ -14,7 +13,7 @@ from .coefficients import PaperCoefficients
 from .flight import REFERENCE_FLIGHT_PATH, Flight, load_flight
 from .params import TABLE1_V0_MPS, GullParams
 from .physics import simulate
-from .sweep import PATTERNS, SweepResult, sweep
+from .sweep import PATTERNS, SweepResult, classify, sweep
 
 __all__ = ["reproduce", "EXAMPLE_POINTS", "OUTPUT_FILES"]
 
@@ -130,7 +129,7 @@ def _pattern_or_sim(result: SweepResult, cl, cd, vx, vz) -> str:
     try:
         return result.pattern_at(cl, cd)
     except ValueError:  # not on the user's grid: classify the example run itself
-        return PATTERNS[2 if np.any(vx < 0) else (1 if np.any(vz > 0) else 0)]
+        return PATTERNS[classify(np.ascontiguousarray(vx), np.ascontiguousarray(vz))]
 
 
 def _write_sweep_csv(path: Path, r: SweepResult) -> None:

@@ -9,7 +9,7 @@ from gymnasium.vector.utils import batch_space
 
 from .env import GullLandingEnv
 from .landing import (
-    FLYING, LANDED, OUTCOMES, REWARD_TERMS, TIME_LIMIT, TOUCHDOWN_FIELDS, LandingConfig, advance_turbulence,
+    FLYING, OUTCOMES, REWARD_TERMS, TIME_LIMIT, TOUCHDOWN_FIELDS, LandingConfig, advance_turbulence,
     frame_kernel, frame_kernel_parallel, frame_wind, initial_state, write_obs,
 )
 
@@ -59,7 +59,7 @@ class GullLandingVectorEnv(VectorEnv):
         self._offset = np.zeros((n, 2))
         self._turb = np.zeros((n, 2))
         self._outcome = np.zeros(n, np.int64)
-        self._touchdown = np.zeros((n, 6))
+        self._touchdown = np.zeros((n, 7))
         self._terms = np.zeros((n, len(REWARD_TERMS)))
         self._reward = np.zeros(n)
         self._obs = np.zeros((n, 6), np.float32)
@@ -162,7 +162,7 @@ class GullLandingVectorEnv(VectorEnv):
         }
         if ended.any():
             td = {name: np.where(ended, self._touchdown[:, m], 0.0) for m, name in enumerate(TOUCHDOWN_FIELDS)}
-            td["success"] = ended & (code == LANDED) & (self._touchdown[:, 1] <= cfg.safe_speed_mps)
+            td["success"] = ended & (self._touchdown[:, 6] > 0.0)
             info["touchdown"] = td
             info["_touchdown"] = ended.copy()
         self._autoreset = ended

@@ -51,8 +51,10 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
     success = np.zeros(n, bool)
     xb, zb = venv.config.buoy_m
     traces = [[(0.0, float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb))] for i in range(n)] if record else None
+    state, start = None, np.ones(n, bool)
     for _ in range(venv.config.max_frames + 1):
-        act, _ = policy.predict(obs, deterministic=True)
+        act, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(n, bool)
         act = np.asarray(act, dtype=np.float32).reshape(n, 1)
         act[~live] = 0.0
         obs, _, term, trunc, info = venv.step(act)

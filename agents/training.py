@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ALGOS", "load_hyperparams", "train", "load_agent", "AgentPolicy", "default_model_path"]
+__all__ = ["ALGOS", "load_hyperparams", "train", "load_agent", "AgentPolicy", "default_model_path", "make_agent_env",
+           "wrapper_chain", "DEFAULT_WRAPPERS"]
 
 ALGOS = ("ppo", "sac")
 ENV_ID = "GullLanding-v0"
@@ -60,14 +61,41 @@ def _eval_policy_kwargs(text: str) -> dict:
     return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}}, {"dict": dict})  # literal dicts/lists only
 
 
-def make_agent_env(env_kwargs: dict, seed: int | None = None):
+DEFAULT_WRAPPERS = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
+                    "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
+
+
+def wrapper_chain(spec) -> list[tuple[type, dict]]:
+    """rl-zoo3's ``env_wrapper`` entry (a name, or a list of names / {name: kwargs}) as (class, kwargs)."""
+    import importlib
+
+    items = [] if spec is None else ([spec] if isinstance(spec, (str, dict)) else list(spec))
+    chain = []
+    for item in items:
+        if isinstance(item, str):
+            name, kwargs = item, {}
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+            kwargs = dict(kwargs or {})
+        else:
+            raise ValueError(f"env_wrapper: each entry must be a name or {{name: kwargs}}, got {item!r}")
+        module, _, cls = name.rpartition(".")
+        try:
+            chain.append((getattr(importlib.import_module(module), cls), kwargs))
+        except (ImportError, AttributeError, ValueError):
+            raise ValueError(f"env_wrapper: cannot import {name!r}") from None
+    return chain
+
+
+def make_agent_env(env_kwargs: dict, seed: int | None = None, wrappers=None):
+    """GullLanding-v0 with the agents' wrappers (default: :data:`DEFAULT_WRAPPERS`)."""
     import gymnasium as gym
 
     import gull_env  # noqa: F401  (registers the env)
 
-    from .wrappers import wrap_for_agent
-
-    env = wrap_for_agent(gym.make(ENV_ID, **env_kwargs))
+    env = gym.make(ENV_ID, **env_kwargs)
+    for cls, kwargs in wrapper_chain(DEFAULT_WRAPPERS if wrappers is None else wrappers):
+        env = cls(env, **kwargs)
     if seed is not None:
         env.reset(seed=seed)
         env.action_space.seed(seed)
@@ -97,7 +125,9 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
             raise FileExistsError(f"{p}: exists; pass --force to replace it")
     out.parent.mkdir(parents=True, exist_ok=True)
 
-    venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs)), n_envs=int(hp.get("n_envs", 1)), seed=seed)
+    wrappers = hp.get("env_wrapper", DEFAULT_WRAPPERS)
+    wrapper_chain(wrappers)  # fail early on a bad name
+    venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=int(hp.get("n_envs", 1)), seed=seed)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu", **_algo_kwargs(hp))
     t0 = time.perf_counter()
@@ -108,7 +138,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     config = {
         "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
         "hyperparams_file": f"agents/hyperparams/{algo}.yml", "hyperparams": hp, "env_kwargs": env_kwargs,
-        "wrappers": ["gymnasium.wrappers.RescaleAction(min_action=-1, max_action=1)", "agents.wrappers.ScaledObservation"],
+        "wrappers": wrappers,
         "versions": {"stable_baselines3": sb3.__version__, "torch": torch.__version__, "python": platform.python_version()},
     }
     meta.write_text(json.dumps(config, indent=2, default=str) + "\n", encoding="utf-8")
@@ -118,24 +148,42 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
 class AgentPolicy:
     """An SB3 model behind the raw GullLanding-v0 interface: obs in, alpha [rad] out.
 
-    Applies the training wrappers' transforms (scaled observations, actions in
-    [-1, 1]) so it can be evaluated beside the hand-written policies.
+    Applies the training wrappers' transforms (the ground acceleration from the previous
+    observation when the model was trained with it, scaled observations, actions in
+    [-1, 1]) so it can be evaluated beside the hand-written policies. The previous raw
+    observation is the recurrent ``state`` of SB3's ``predict``: pass back the state it
+    returns, with ``episode_start`` (as ``evaluate_policy`` does). A frame whose time left
+    equals the time limit also starts an episode.
     """
 
-    def __init__(self, model, alpha_low_rad: float = -0.5, alpha_high_rad: float = 1.8, name: str = "agent"):
-        from .wrappers import OBS_SCALE
-
+    def __init__(self, model, alpha_low_rad: float = -0.5, alpha_high_rad: float = 1.8, name: str = "agent",
+                 time_limit_s: float = 3.0):
+        n_obs = int(np.prod(model.observation_space.shape))
+        if n_obs not in (6, 8):
+            raise ValueError(f"{name}: the model observes {n_obs} numbers; GullLanding-v0 agents observe 6 or 8")
         self.model = model
         self.name = name
-        self._scale = OBS_SCALE
+        self.uses_acceleration = n_obs == 8
+        self.time_limit_s = float(time_limit_s)
         self._lo, self._hi = float(alpha_low_rad), float(alpha_high_rad)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(observation, dtype=np.float32) / self._scale
-        act, state = self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        from .wrappers import scale_observation, with_acceleration
+
+        raw = np.asarray(observation, dtype=np.float32)
+        if raw.shape[-1] != 6:
+            raise ValueError(f"observation must have 6 entries (GullLanding-v0), got shape {raw.shape}")
+        obs = raw
+        if self.uses_acceleration:
+            prev = raw if state is None else np.asarray(state, dtype=np.float32).reshape(raw.shape)
+            start = raw[..., 5:6] >= self.time_limit_s - 1e-6
+            if episode_start is not None:
+                start = start | np.asarray(episode_start, bool).reshape(raw.shape[:-1] + (1,))
+            obs = with_acceleration(raw, np.where(start, raw, prev))
+        act, _ = self.model.predict(scale_observation(obs), deterministic=deterministic)
         act = np.clip(np.asarray(act, dtype=np.float64), -1.0, 1.0)
         alpha = self._lo + 0.5 * (act + 1.0) * (self._hi - self._lo)
-        return alpha.astype(np.float32), state
+        return alpha.astype(np.float32), (raw.copy() if self.uses_acceleration else state)
 
 
 def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
@@ -156,4 +204,4 @@ def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
         model = cls.load(path, device="cpu")
     except Exception as exc:  # a corrupt or foreign zip
         raise ValueError(f"{path}: cannot load as an SB3 {algo.upper()} model ({exc})") from None
-    return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo)
+    return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s)

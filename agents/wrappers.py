@@ -1,4 +1,13 @@
-"""Wrappers between GullLanding-v0 and the SB3 agents (picklable, importable by rl-zoo3)."""
+"""Wrappers between GullLanding-v0 and the SB3 agents (picklable, importable by rl-zoo3).
+
+The agents see, per frame, the env's six observations divided by fixed typical
+magnitudes and, with :class:`AccelerationObservation`, the ground acceleration over
+the last frame estimated from two successive velocity observations (what a bird's
+vestibular sense, or an IMU, gives it). Acceleration reveals the aerodynamic force and
+so the airspeed, which the env does not observe: in wind, a memoryless policy cannot
+tell a head- from a tailwind. The same pure functions serve the wrappers (training)
+and `agents.training.AgentPolicy` (evaluation on the raw or batched env).
+"""
 
 from __future__ import annotations
 
@@ -6,10 +15,45 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["ScaledObservation", "OBS_SCALE", "wrap_for_agent"]
+__all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2", "wrap_for_agent",
+           "scale_observation", "ground_acceleration", "with_acceleration"]
 
 #: typical magnitudes of (x'-x'_b [m], z-z_b [m], v_x' [m/s], v_z [m/s], alpha [rad], time left [s])
 OBS_SCALE = np.array([5.0, 1.0, 5.0, 2.0, 1.0, 3.0], dtype=np.float32)
+#: typical magnitude of the ground acceleration (a_x', a_z) [m/s^2]
+ACCEL_SCALE_MPS2 = np.array([10.0, 10.0], dtype=np.float32)
+
+
+def _scale_for(n: int) -> np.ndarray:
+    if n == 6:
+        return OBS_SCALE
+    if n == 8:
+        return np.concatenate([OBS_SCALE, ACCEL_SCALE_MPS2])
+    raise ValueError(f"observation must have 6 (GullLanding-v0) or 8 (with acceleration) entries, got {n}")
+
+
+def scale_observation(obs: np.ndarray) -> np.ndarray:
+    """Observations (..., 6 or 8) divided by their typical magnitudes, float32."""
+    obs = np.asarray(obs, dtype=np.float32)
+    return (obs / _scale_for(obs.shape[-1])).astype(np.float32)
+
+
+def ground_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
+    """(a_x', a_z) [m/s^2] between two successive raw observations (..., 6).
+
+    The frame length is the drop in the observed time left; where it is not positive
+    (first frame of an episode) the estimate is zero.
+    """
+    obs = np.asarray(obs, dtype=np.float64)
+    prev = np.asarray(prev_obs, dtype=np.float64)
+    dt = prev[..., 5:6] - obs[..., 5:6]  # [s]
+    ok = dt > 1e-6
+    return np.where(ok, (obs[..., 2:4] - prev[..., 2:4]) / np.where(ok, dt, 1.0), 0.0)
+
+
+def with_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
+    """Raw observation (..., 6) followed by the ground acceleration (..., 2), float32."""
+    return np.concatenate([np.asarray(obs, dtype=np.float64), ground_acceleration(obs, prev_obs)], axis=-1).astype(np.float32)
 
 
 class ScaledObservation(gym.ObservationWrapper):
@@ -17,13 +61,48 @@ class ScaledObservation(gym.ObservationWrapper):
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
-        low, high = env.observation_space.low / OBS_SCALE, env.observation_space.high / OBS_SCALE
+        scale = _scale_for(env.observation_space.shape[-1])
+        low, high = env.observation_space.low / scale, env.observation_space.high / scale
         self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     def observation(self, observation):
-        return (np.asarray(observation, dtype=np.float32) / OBS_SCALE).astype(np.float32)
+        return scale_observation(observation)
 
 
-def wrap_for_agent(env: gym.Env) -> gym.Env:
-    """The agents' view: actions in [-1, 1] (RescaleAction) and scaled observations."""
-    return ScaledObservation(gym.wrappers.RescaleAction(env, min_action=-1.0, max_action=1.0))
+class AccelerationObservation(gym.Wrapper):
+    """Append the ground acceleration over the last frame, (a_x', a_z) [m/s^2], to the observation.
+
+    Zero on the first frame of an episode. Bounds: a velocity change of at most
+    2 (v_max + 1) m/s within one frame.
+    """
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        space = env.observation_space
+        if space.shape != (6,):
+            raise ValueError(f"AccelerationObservation wraps GullLanding-v0's (6,) observation, got {space.shape}")
+        cfg = env.unwrapped.config
+        a_max = 2.0 * (cfg.v_max_mps + 1.0) / cfg.frame_dt_s  # [m/s^2]
+        low = np.concatenate([space.low, [-a_max, -a_max]]).astype(np.float32)
+        high = np.concatenate([space.high, [a_max, a_max]]).astype(np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._prev = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._prev = np.asarray(obs, dtype=np.float32).copy()
+        return with_acceleration(obs, obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        out = with_acceleration(obs, self._prev)
+        self._prev = np.asarray(obs, dtype=np.float32).copy()
+        return out, reward, terminated, truncated, info
+
+
+def wrap_for_agent(env: gym.Env, acceleration: bool = True) -> gym.Env:
+    """The agents' view: actions in [-1, 1] (RescaleAction), optionally the acceleration, scaled observations."""
+    env = gym.wrappers.RescaleAction(env, min_action=-1.0, max_action=1.0)
+    if acceleration:
+        env = AccelerationObservation(env)
+    return ScaledObservation(env)

@@ -8,7 +8,7 @@ import pytest
 import gull_env  # noqa: F401
 from agents import SCENARIOS, FlarePolicy, GlidePolicy, SeagullReplayPolicy, make_policy
 from agents.evaluation import METRICS, evaluate, run_episodes
-from gull_env import Flight, PaperCoefficients, load_reference_flight, save_flight, simulate
+from gull_env import Flight, GullParams, PaperCoefficients, load_reference_flight, save_flight, simulate
 from gull_env.cli import main
 from gull_env.vector_env import GullLandingVectorEnv
 
@@ -116,3 +116,58 @@ def test_bad_names_and_missing_models_give_clear_errors(tmp_path, capsys):
     bad.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="cannot load"):
         evaluate(tmp_path / "e", ["ppo"], ["nominal"], 1, model_dir=tmp_path)
+
+
+def test_acceleration_observation_measures_free_fall_and_starts_at_zero():
+    from agents.wrappers import AccelerationObservation
+
+    env = AccelerationObservation(gym.make("GullLanding-v0"))
+    assert env.observation_space.shape == (8,)
+    obs, _ = env.reset(seed=0)
+    assert np.all(obs[6:] == 0.0) and env.observation_space.contains(obs)
+    for _ in range(10):  # alpha = 0: the paper model gives no lift and no drag, so the gull falls freely
+        obs, *_ = env.step(np.array([0.0], np.float32))
+    assert env.observation_space.contains(obs)
+    assert obs[6] == pytest.approx(0.0, abs=1e-3) and obs[7] == pytest.approx(-GullParams().g_mps2, abs=1e-3)
+    obs, _ = env.reset(seed=1)
+    assert np.all(obs[6:] == 0.0)  # no carry-over from the last episode
+    with pytest.raises(ValueError, match=r"\(6,\) observation"):
+        AccelerationObservation(env)
+
+
+def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp_path):
+    """The acceleration the policy rebuilds from its state equals the training wrapper's."""
+    from agents.training import load_agent, make_agent_env, train
+
+    path = train("ppo", seed=0, timesteps=1024, out=tmp_path / "ppo.zip", progress=False)
+    agent = load_agent("ppo", path)
+    assert agent.uses_acceleration
+    kw = SCENARIOS["windy"]
+    wrapped = make_agent_env(kw)
+    obs_w, _ = wrapped.reset(seed=7)
+    venv = GullLandingVectorEnv(num_envs=2, **kw)
+    obs_v, _ = venv.reset(seed=6)  # sub-env 1 has seed 7
+    state, start = None, np.array([True, True])
+    for _ in range(40):
+        a_w, _ = agent.model.predict(obs_w, deterministic=True)
+        a_v, state = agent.predict(obs_v, state=state, episode_start=start, deterministic=True)
+        start = np.array([False, False])
+        alpha_w = -0.5 + 0.5 * (np.clip(a_w, -1, 1) + 1.0) * 2.3
+        assert a_v[1, 0] == pytest.approx(float(alpha_w[0]), abs=1e-5)
+        obs_w, _, term, trunc, _ = wrapped.step(a_w)
+        obs_v, *_ = venv.step(a_v)
+        if term or trunc:
+            break
+    # without state the policy treats every frame as an episode start: zero acceleration
+    a0, s0 = agent.predict(obs_v[1])
+    assert s0.shape == (6,) and a0.shape == (1,)
+
+
+def test_env_wrapper_names_are_checked():
+    from agents.training import wrapper_chain
+
+    assert [c.__name__ for c, _ in wrapper_chain(["agents.wrappers.ScaledObservation"])] == ["ScaledObservation"]
+    with pytest.raises(ValueError, match="cannot import 'agents.wrappers.Nope'"):
+        wrapper_chain(["agents.wrappers.Nope"])
+    with pytest.raises(ValueError, match="name or"):
+        wrapper_chain([{"a": {}, "b": {}}])

@@ -37,12 +37,18 @@ def default_model_path(algo: str) -> Path:
     return _HERE / "models" / f"{_check_algo(algo)}_{ENV_ID}.zip"
 
 
-def load_hyperparams(algo: str) -> dict:
+def load_hyperparams(algo: str, conf_file: str | Path | None = None) -> dict:
+    """The ``GullLanding-v0`` entry of an rl-zoo3 hyperparameter file (default: the committed one)."""
     import yaml
 
-    path = hyperparams_path(algo)
-    data = yaml.safe_load(path.read_text())
-    if ENV_ID not in data:
+    path = hyperparams_path(algo) if conf_file is None else Path(conf_file)
+    if not path.is_file():
+        raise FileNotFoundError(f"--conf-file {path}: no such file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML ({exc})") from None
+    if not isinstance(data, dict) or ENV_ID not in data:
         raise ValueError(f"{path}: no entry for {ENV_ID}")
     return dict(data[ENV_ID])
 
@@ -65,20 +71,26 @@ DEFAULT_WRAPPERS = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "m
                     "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
 
 
+def _wrapper_names(spec) -> list[tuple[str, dict]]:
+    items = [] if spec is None else ([spec] if isinstance(spec, (str, dict)) else list(spec))
+    out = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+            out.append((name, dict(kwargs or {})))
+        else:
+            raise ValueError(f"env_wrapper: each entry must be a name or {{name: kwargs}}, got {item!r}")
+    return out
+
+
 def wrapper_chain(spec) -> list[tuple[type, dict]]:
     """rl-zoo3's ``env_wrapper`` entry (a name, or a list of names / {name: kwargs}) as (class, kwargs)."""
     import importlib
 
-    items = [] if spec is None else ([spec] if isinstance(spec, (str, dict)) else list(spec))
     chain = []
-    for item in items:
-        if isinstance(item, str):
-            name, kwargs = item, {}
-        elif isinstance(item, dict) and len(item) == 1:
-            name, kwargs = next(iter(item.items()))
-            kwargs = dict(kwargs or {})
-        else:
-            raise ValueError(f"env_wrapper: each entry must be a name or {{name: kwargs}}, got {item!r}")
+    for name, kwargs in _wrapper_names(spec):
         module, _, cls = name.rpartition(".")
         try:
             chain.append((getattr(importlib.import_module(module), cls), kwargs))
@@ -103,7 +115,8 @@ def make_agent_env(env_kwargs: dict, seed: int | None = None, wrappers=None):
 
 
 def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | Path | None = None,
-          tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0) -> Path:
+          tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0,
+          conf_file: str | Path | None = None) -> Path:
     """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config)."""
     import stable_baselines3 as sb3
     import torch
@@ -111,7 +124,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     from stable_baselines3.common.monitor import Monitor
 
     _check_algo(algo)
-    hp = load_hyperparams(algo)
+    hp = load_hyperparams(algo, conf_file)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
     if n_timesteps < 1:
@@ -137,7 +150,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     venv.close()
     config = {
         "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
-        "hyperparams_file": f"agents/hyperparams/{algo}.yml", "hyperparams": hp, "env_kwargs": env_kwargs,
+        "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file), "hyperparams": hp, "env_kwargs": env_kwargs,
         "wrappers": wrappers,
         "versions": {"stable_baselines3": sb3.__version__, "torch": torch.__version__, "python": platform.python_version()},
     }
@@ -157,13 +170,17 @@ class AgentPolicy:
     """
 
     def __init__(self, model, alpha_low_rad: float = -0.5, alpha_high_rad: float = 1.8, name: str = "agent",
-                 time_limit_s: float = 3.0):
+                 time_limit_s: float = 3.0, wrappers=None):
+        names = [n for n, _ in _wrapper_names(DEFAULT_WRAPPERS if wrappers is None else wrappers)]
+        self.uses_acceleration = "agents.wrappers.AccelerationObservation" in names
+        self.scales_observation = "agents.wrappers.ScaledObservation" in names
+        self.rescales_action = "gymnasium.wrappers.RescaleAction" in names
         n_obs = int(np.prod(model.observation_space.shape))
-        if n_obs not in (6, 8):
-            raise ValueError(f"{name}: the model observes {n_obs} numbers; GullLanding-v0 agents observe 6 or 8")
+        if n_obs != (8 if self.uses_acceleration else 6):
+            raise ValueError(f"{name}: the model observes {n_obs} numbers, but its wrappers {names} give "
+                             f"{8 if self.uses_acceleration else 6}")
         self.model = model
         self.name = name
-        self.uses_acceleration = n_obs == 8
         self.time_limit_s = float(time_limit_s)
         self._lo, self._hi = float(alpha_low_rad), float(alpha_high_rad)
 
@@ -180,9 +197,12 @@ class AgentPolicy:
             if episode_start is not None:
                 start = start | np.asarray(episode_start, bool).reshape(raw.shape[:-1] + (1,))
             obs = with_acceleration(raw, np.where(start, raw, prev))
-        act, _ = self.model.predict(scale_observation(obs), deterministic=deterministic)
-        act = np.clip(np.asarray(act, dtype=np.float64), -1.0, 1.0)
-        alpha = self._lo + 0.5 * (act + 1.0) * (self._hi - self._lo)
+        act, _ = self.model.predict(scale_observation(obs) if self.scales_observation else obs, deterministic=deterministic)
+        act = np.asarray(act, dtype=np.float64)
+        if self.rescales_action:
+            alpha = self._lo + 0.5 * (np.clip(act, -1.0, 1.0) + 1.0) * (self._hi - self._lo)
+        else:
+            alpha = np.clip(act, self._lo, self._hi)
         return alpha.astype(np.float32), (raw.copy() if self.uses_acceleration else state)
 
 
@@ -195,7 +215,11 @@ def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
     if not path.exists():
         raise FileNotFoundError(f"{path}: no {algo} model file (train one with `gull train --algo {algo}`)")
     meta = path.with_suffix(".json")
-    env_kwargs = json.loads(meta.read_text()).get("env_kwargs", {}) if meta.exists() else {}
+    info = json.loads(meta.read_text()) if meta.exists() else {}
+    env_kwargs = info.get("env_kwargs", {})
+    wrappers = info.get("wrappers")
+    if wrappers is None or any(isinstance(w, str) and "(" in w for w in wrappers):  # older files described them in prose
+        wrappers = info.get("hyperparams", {}).get("env_wrapper")
     from gull_env.landing import LandingConfig
 
     cfg = LandingConfig.from_kwargs(**env_kwargs)
@@ -204,4 +228,8 @@ def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
         model = cls.load(path, device="cpu")
     except Exception as exc:  # a corrupt or foreign zip
         raise ValueError(f"{path}: cannot load as an SB3 {algo.upper()} model ({exc})") from None
-    return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s)
+    try:
+        return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
+                           wrappers=wrappers)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None

@@ -25,7 +25,7 @@ def _cmd_train(args) -> int:
     from agents.training import train
 
     path = train(args.algo, seed=args.seed, timesteps=args.timesteps, out=args.out, tensorboard=args.tensorboard,
-                 progress=not args.no_progress, force=args.force)
+                 progress=not args.no_progress, force=args.force, conf_file=args.conf_file)
     meta = path.with_suffix(".json")
     import json
 
@@ -67,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="model path (.zip; a .json of the exact configuration goes beside it); "
                    "default runs/ALGO_GullLanding-v0.zip")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="log to TensorBoard in DIR")
+    p.add_argument("--conf-file", default=None, metavar="YML",
+                   help="hyperparameters in rl-zoo3's format (default: agents/hyperparams/ALGO.yml)")
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_train)

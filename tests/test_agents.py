@@ -171,3 +171,24 @@ def test_env_wrapper_names_are_checked():
         wrapper_chain(["agents.wrappers.Nope"])
     with pytest.raises(ValueError, match="name or"):
         wrapper_chain([{"a": {}, "b": {}}])
+
+
+def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
+    from agents.training import load_agent, load_hyperparams, train
+
+    conf = tmp_path / "ppo.yml"
+    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+                    "  n_timesteps: 128\n  env_wrapper:\n    - agents.wrappers.ScaledObservation\n")
+    path = train("ppo", timesteps=128, out=tmp_path / "m.zip", progress=False, conf_file=conf)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["hyperparams_file"] == str(conf) and meta["wrappers"] == ["agents.wrappers.ScaledObservation"]
+    agent = load_agent("ppo", path)  # no RescaleAction: the model acts in alpha [rad] itself
+    assert agent.scales_observation and not agent.rescales_action and not agent.uses_acceleration
+    obs = np.zeros((4, 6), np.float32)
+    raw, _ = agent.model.predict(obs, deterministic=True)
+    assert np.allclose(agent.predict(obs)[0], np.clip(raw, -0.5, 1.8))
+    with pytest.raises(FileNotFoundError, match="nope.yml"):
+        load_hyperparams("ppo", tmp_path / "nope.yml")
+    (tmp_path / "other.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n")
+    with pytest.raises(ValueError, match="no entry for GullLanding-v0"):
+        load_hyperparams("ppo", tmp_path / "other.yml")

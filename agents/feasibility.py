@@ -1,0 +1,64 @@
+"""Upper bound on any policy's success: the best open-loop alpha program per evaluation episode.
+
+For each episode of a scenario (the same seeds as `gull evaluate`), differential
+evolution searches alpha programs with the episode's start, wind and turbulence known in
+advance (`gull_env.optimal.best_open_loop`). A closed-loop policy that only observes the
+episode cannot do better, so the share of episodes where a successful program was found
+caps the success rate any agent can reach (up to the search missing a solution).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .scenarios import SCENARIO_SEEDS, scenario_kwargs
+
+__all__ = ["open_loop_bound", "write_bound"]
+
+
+def _wind_offset_mps(kwargs: dict, seed: int) -> float:
+    """The episode's steady w_x' [m/s] (negative: headwind), drawn as the env draws it."""
+    from gymnasium.utils import seeding
+
+    from gull_env.landing import LandingConfig, initial_state
+
+    _, _, offset, _ = initial_state(LandingConfig.from_kwargs(**kwargs), seeding.np_random(seed)[0], None)
+    return float(offset[0])
+
+
+def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True, **search) -> dict:
+    """Best open-loop landing of each of the first ``episodes`` episodes of ``scenario``."""
+    from tqdm.auto import tqdm
+
+    from gull_env.optimal import best_open_loop
+
+    kwargs = scenario_kwargs(scenario)
+    if not (isinstance(episodes, int) and episodes >= 1):
+        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    nominal = scenario == "nominal"
+    rows = []
+    for k in tqdm(range(episodes), desc=f"open-loop bound ({scenario})", unit="episode", disable=not progress):
+        seed = SCENARIO_SEEDS[scenario] + k
+        r = best_open_loop(kwargs, None if nominal else seed, {"nominal": True} if nominal else None, **search)
+        rows.append({"seed": seed, "wind_offset_mps": 0.0 if nominal else _wind_offset_mps(kwargs, seed),
+                     **{f: r[f] for f in ("success", "outcome", "speed_mps", "miss_distance_m")}})
+    success = np.array([r["success"] for r in rows])
+    landed = np.array([r["outcome"] == "landed" for r in rows])
+    speed = np.array([r["speed_mps"] for r in rows])
+    return {"scenario": scenario, "n_episodes": episodes, "first_seed": SCENARIO_SEEDS[scenario], "search": search,
+            "success_rate": float(success.mean()), "landed_rate": float(landed.mean()),
+            "speed_median_mps": float(np.median(speed)),
+            "landed_speed_median_mps": float(np.median(speed[landed])) if landed.any() else None,
+            "episodes": rows}
+
+
+def write_bound(result: dict, out: str | Path, force: bool = False) -> Path:
+    out = Path(out)
+    if out.exists() and not force:
+        raise FileExistsError(f"{out}: exists; pass --force to replace it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    return out

@@ -116,12 +116,20 @@ def make_agent_env(env_kwargs: dict, seed: int | None = None, wrappers=None):
 
 def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | Path | None = None,
           tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0,
-          conf_file: str | Path | None = None) -> Path:
-    """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config)."""
+          conf_file: str | Path | None = None, vec_env: str = "auto") -> Path:
+    """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config).
+
+    ``vec_env``: "batched" collects through :class:`agents.batched.BatchedAgentVecEnv` (one
+    kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
+    give the same episodes, hence the same model. "auto" picks "batched" when the wrapper
+    chain allows it.
+    """
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.monitor import Monitor
+
+    from .batched import BatchedAgentVecEnv, batchable
 
     _check_algo(algo)
     hp = load_hyperparams(algo, conf_file)
@@ -140,7 +148,14 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
 
     wrappers = hp.get("env_wrapper", DEFAULT_WRAPPERS)
     wrapper_chain(wrappers)  # fail early on a bad name
-    venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=int(hp.get("n_envs", 1)), seed=seed)
+    n_envs = int(hp.get("n_envs", 1))
+    if vec_env not in ("auto", "batched", "dummy"):
+        raise ValueError(f"vec_env must be 'auto', 'batched' or 'dummy', got {vec_env!r}")
+    if vec_env == "batched" or (vec_env == "auto" and batchable(wrappers)):  # same episodes as make_vec_env below, one kernel call per step
+        venv = BatchedAgentVecEnv(n_envs, env_kwargs, wrappers)
+        venv.seed(seed)
+    else:
+        venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu", **_algo_kwargs(hp))
     t0 = time.perf_counter()
@@ -151,7 +166,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     config = {
         "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
         "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file), "hyperparams": hp, "env_kwargs": env_kwargs,
-        "wrappers": wrappers,
+        "wrappers": wrappers, "vec_env": type(venv).__name__,
         "versions": {"stable_baselines3": sb3.__version__, "torch": torch.__version__, "python": platform.python_version()},
     }
     meta.write_text(json.dumps(config, indent=2, default=str) + "\n", encoding="utf-8")

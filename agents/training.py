@@ -67,8 +67,10 @@ def _eval_policy_kwargs(text: str) -> dict:
     return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}}, {"dict": dict})  # literal dicts/lists only
 
 
+#: the committed agents' chain; add "agents.wrappers.AccelerationObservation" before
+#: ScaledObservation (in the YAML's env_wrapper) to let a policy sense the ground acceleration
 DEFAULT_WRAPPERS = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
-                    "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
+                    "agents.wrappers.ScaledObservation"]
 
 
 def _wrapper_names(spec) -> list[tuple[str, dict]]:

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2", "wrap_for_agent",
+__all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2",
            "scale_observation", "ground_acceleration", "with_acceleration"]
 
 #: typical magnitudes of (x'-x'_b [m], z-z_b [m], v_x' [m/s], v_z [m/s], alpha [rad], time left [s])
@@ -98,11 +98,3 @@ class AccelerationObservation(gym.Wrapper):
         out = with_acceleration(obs, self._prev)
         self._prev = np.asarray(obs, dtype=np.float32).copy()
         return out, reward, terminated, truncated, info
-
-
-def wrap_for_agent(env: gym.Env, acceleration: bool = True) -> gym.Env:
-    """The agents' view: actions in [-1, 1] (RescaleAction), optionally the acceleration, scaled observations."""
-    env = gym.wrappers.RescaleAction(env, min_action=-1.0, max_action=1.0)
-    if acceleration:
-        env = AccelerationObservation(env)
-    return ScaledObservation(env)

@@ -4,6 +4,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 
 import gull_env  # noqa: F401
 from agents import SCENARIOS, FlarePolicy, GlidePolicy, SeagullReplayPolicy, make_policy
@@ -139,11 +140,16 @@ def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp
     """The acceleration the policy rebuilds from its state equals the training wrapper's."""
     from agents.training import load_agent, make_agent_env, train
 
-    path = train("ppo", seed=0, timesteps=1024, out=tmp_path / "ppo.zip", progress=False)
+    chain = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
+             "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(yaml.safe_dump({"GullLanding-v0": {"policy": "MlpPolicy", "n_envs": 2, "n_steps": 256,
+                                                       "batch_size": 256, "n_timesteps": 1024, "env_wrapper": chain}}))
+    path = train("ppo", seed=0, out=tmp_path / "ppo.zip", progress=False, conf_file=conf)
     agent = load_agent("ppo", path)
     assert agent.uses_acceleration
     kw = SCENARIOS["windy"]
-    wrapped = make_agent_env(kw)
+    wrapped = make_agent_env(kw, wrappers=chain)
     obs_w, _ = wrapped.reset(seed=7)
     venv = GullLandingVectorEnv(num_envs=2, **kw)
     obs_v, _ = venv.reset(seed=6)  # sub-env 1 has seed 7

@@ -8,6 +8,7 @@ from agents.training import make_agent_env
 
 
 @pytest.mark.parametrize("wrappers", [None, [{"gymnasium.wrappers.RescaleAction": {"min_action": -1, "max_action": 1}},
+                                              "agents.wrappers.AccelerationObservation",
                                               "agents.wrappers.ScaledObservation"]])
 def test_batched_vec_env_gives_the_dummy_vec_env_episodes(wrappers):
     """Observations, rewards, dones, truncation flags and terminal observations, bit for bit."""

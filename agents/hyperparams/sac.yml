@@ -6,7 +6,6 @@ GullLanding-v0:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
-    - agents.wrappers.AccelerationObservation
     - agents.wrappers.ScaledObservation
   env_kwargs:
     init_speed_frac: 0.10

@@ -33,3 +33,19 @@ def test_best_open_loop_finds_a_landing_from_the_nominal_start():
     assert r["outcome"] == "landed" and r["miss_distance_m"] <= 0.2 and r["cost"] == pytest.approx(r["speed_mps"])
     with pytest.raises(ValueError, match="popsize"):
         best_open_loop({}, popsize=0)
+
+
+def test_open_loop_bound_summarises_episodes_and_keeps_user_files(tmp_path):
+    from agents.feasibility import open_loop_bound, write_bound
+
+    r = open_loop_bound("windy", 2, progress=False, n_knots=3, popsize=3, maxiter=2)
+    assert r["n_episodes"] == 2 and [e["seed"] for e in r["episodes"]] == [SCENARIO_SEEDS["windy"], SCENARIO_SEEDS["windy"] + 1]
+    assert 0.0 <= r["success_rate"] <= r["landed_rate"] <= 1.0  # success implies landed
+    venv = GullLandingVectorEnv(num_envs=2, **scenario_kwargs("windy"))
+    venv.reset(seed=SCENARIO_SEEDS["windy"])  # the offsets the evaluation episodes fly in
+    assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(venv._offset[:, 0].tolist(), abs=1e-12)
+    path = write_bound(r, tmp_path / "b.json")
+    with pytest.raises(FileExistsError, match="--force"):
+        write_bound(r, path)
+    with pytest.raises(ValueError, match="unknown scenario"):
+        open_loop_bound("storm", 1)

@@ -7,12 +7,14 @@ GullLanding-v0:
         min_action: -1.0
         max_action: 1.0
     - agents.wrappers.ScaledObservation
+  # the *randomized* distribution (no wind): with the windy one (+-1.5 m/s, light Dryden)
+  # 40 % of episodes admit no successful landing even with foresight
+  # (scripts/landing_feasibility.py), and training on it gave 95 % / 0.036 m in randomized
+  # against 98 % / 0.012 m without (seed 0, 3e6 steps)
   env_kwargs:
     init_speed_frac: 0.10
     init_height_m: 0.2
     init_path_angle_rad: 0.05235987755982988
-    wind_random_mps: 1.5
-    turbulence: light
     # training reward: sharper on accuracy and touchdown speed than the env defaults
     reward_weights:
       accuracy: 30.0

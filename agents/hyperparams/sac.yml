@@ -7,15 +7,15 @@ GullLanding-v0:
         min_action: -1.0
         max_action: 1.0
     - agents.wrappers.ScaledObservation
+  # the *randomized* distribution (no wind), as for PPO (see ppo.yml), and a doubled accuracy
+  # weight: with accuracy 30 SAC landed 98 % in randomized but with a median miss of 0.114 m
   env_kwargs:
     init_speed_frac: 0.10
     init_height_m: 0.2
     init_path_angle_rad: 0.05235987755982988
-    wind_random_mps: 1.5
-    turbulence: light
     # training reward: sharper on accuracy and touchdown speed than the env defaults
     reward_weights:
-      accuracy: 30.0
+      accuracy: 60.0
       touchdown_speed: 10.0
       success: 20.0
   n_envs: 1

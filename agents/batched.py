@@ -18,28 +18,24 @@ import time
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
-from .wrappers import scale_observation, with_acceleration
+from .wrappers import ACCELERATION, RESCALE, SCALED, agent_features, chain_flags, wrapper_specs
 
 __all__ = ["BatchedAgentVecEnv", "KNOWN_WRAPPERS", "batchable"]
 
-KNOWN_WRAPPERS = ("gymnasium.wrappers.RescaleAction", "agents.wrappers.AccelerationObservation",
-                  "agents.wrappers.ScaledObservation")
+KNOWN_WRAPPERS = (RESCALE, ACCELERATION, SCALED)
 
 
 def batchable(wrappers) -> bool:
     """True if the wrapper chain is one this adapter reproduces (RescaleAction to [-1, 1],
     then optionally AccelerationObservation before ScaledObservation)."""
-    from .training import _wrapper_names
-
-    items = _wrapper_names(wrappers)
+    items = wrapper_specs(wrappers)
     names = [n for n, _ in items]
     if any(n not in KNOWN_WRAPPERS for n in names) or len(set(names)) != len(names):
         return False
     for n, kw in items:
-        if n == KNOWN_WRAPPERS[0] and {k: float(v) for k, v in kw.items()} != {"min_action": -1.0, "max_action": 1.0}:
+        if n == RESCALE and {k: float(v) for k, v in kw.items()} != {"min_action": -1.0, "max_action": 1.0}:
             return False
-    acc, scaled = KNOWN_WRAPPERS[1], KNOWN_WRAPPERS[2]
-    return not (acc in names and scaled in names and names.index(acc) > names.index(scaled))
+    return not (ACCELERATION in names and SCALED in names and names.index(ACCELERATION) > names.index(SCALED))
 
 
 def _wrapper_stack(env):
@@ -54,15 +50,13 @@ class BatchedAgentVecEnv(VecEnv):
     def __init__(self, n_envs: int, env_kwargs: dict | None = None, wrappers=None):
         from gull_env.vector_env import GullLandingVectorEnv
 
-        from .training import DEFAULT_WRAPPERS, _wrapper_names, make_agent_env
+        from .training import DEFAULT_WRAPPERS, make_agent_env
 
         wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
         if not batchable(wrappers):
             raise ValueError(f"env_wrapper {wrappers!r}: the batched env reproduces only {', '.join(KNOWN_WRAPPERS)}")
-        names = [n for n, _ in _wrapper_names(wrappers)]
-        self._rescale = KNOWN_WRAPPERS[0] in names
-        self._accel = KNOWN_WRAPPERS[1] in names
-        self._scaled = KNOWN_WRAPPERS[2] in names
+        flags = chain_flags(wrappers)
+        self._accel, self._scaled = flags["acceleration"], flags["scaled"]
         env_kwargs = dict(env_kwargs or {})
         probe = make_agent_env(env_kwargs, wrappers=wrappers)  # the spaces, exactly as the wrappers make them
         # RescaleAction's own affine map (gymnasium computes it in extended precision)
@@ -78,12 +72,11 @@ class BatchedAgentVecEnv(VecEnv):
 
     # -- transforms ---------------------------------------------------------
     def _features(self, obs, prev):
-        out = with_acceleration(obs, prev) if self._accel else np.asarray(obs, np.float32)
-        return scale_observation(out) if self._scaled else out
+        return agent_features(obs, prev, acceleration=self._accel, scaled=self._scaled)
 
     def _alpha(self, actions):
         a = np.asarray(actions).reshape(self.num_envs, 1)
-        if self._rescale:  # from [-1, 1] to [lo, hi] (no clipping; the env clips)
+        if self._rescale_func is not None:  # from [-1, 1] to [lo, hi] (no clipping; the env clips)
             # as in the gym.make path, the env receives the action in its space's dtype (float32)
             a = np.asarray(self._rescale_func(a), dtype=self.venv.single_action_space.dtype)
         return a.astype(np.float64)

@@ -73,26 +73,14 @@ DEFAULT_WRAPPERS = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "m
                     "agents.wrappers.ScaledObservation"]
 
 
-def _wrapper_names(spec) -> list[tuple[str, dict]]:
-    items = [] if spec is None else ([spec] if isinstance(spec, (str, dict)) else list(spec))
-    out = []
-    for item in items:
-        if isinstance(item, str):
-            out.append((item, {}))
-        elif isinstance(item, dict) and len(item) == 1:
-            name, kwargs = next(iter(item.items()))
-            out.append((name, dict(kwargs or {})))
-        else:
-            raise ValueError(f"env_wrapper: each entry must be a name or {{name: kwargs}}, got {item!r}")
-    return out
-
-
 def wrapper_chain(spec) -> list[tuple[type, dict]]:
     """rl-zoo3's ``env_wrapper`` entry (a name, or a list of names / {name: kwargs}) as (class, kwargs)."""
     import importlib
 
+    from .wrappers import wrapper_specs
+
     chain = []
-    for name, kwargs in _wrapper_names(spec):
+    for name, kwargs in wrapper_specs(spec):
         module, _, cls = name.rpartition(".")
         try:
             chain.append((getattr(importlib.import_module(module), cls), kwargs))
@@ -188,33 +176,35 @@ class AgentPolicy:
 
     def __init__(self, model, alpha_low_rad: float = -0.5, alpha_high_rad: float = 1.8, name: str = "agent",
                  time_limit_s: float = 3.0, wrappers=None):
-        names = [n for n, _ in _wrapper_names(DEFAULT_WRAPPERS if wrappers is None else wrappers)]
-        self.uses_acceleration = "agents.wrappers.AccelerationObservation" in names
-        self.scales_observation = "agents.wrappers.ScaledObservation" in names
-        self.rescales_action = "gymnasium.wrappers.RescaleAction" in names
+        from .wrappers import chain_flags, wrapper_specs
+
+        wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
+        flags = chain_flags(wrappers)
+        self.uses_acceleration, self.scales_observation, self.rescales_action = (
+            flags["acceleration"], flags["scaled"], flags["rescale"])
         n_obs = int(np.prod(model.observation_space.shape))
         if n_obs != (8 if self.uses_acceleration else 6):
-            raise ValueError(f"{name}: the model observes {n_obs} numbers, but its wrappers {names} give "
-                             f"{8 if self.uses_acceleration else 6}")
+            raise ValueError(f"{name}: the model observes {n_obs} numbers, but its wrappers "
+                             f"{[n for n, _ in wrapper_specs(wrappers)]} give {8 if self.uses_acceleration else 6}")
         self.model = model
         self.name = name
         self.time_limit_s = float(time_limit_s)
         self._lo, self._hi = float(alpha_low_rad), float(alpha_high_rad)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        from .wrappers import scale_observation, with_acceleration
+        from .wrappers import agent_features
 
         raw = np.asarray(observation, dtype=np.float32)
         if raw.shape[-1] != 6:
             raise ValueError(f"observation must have 6 entries (GullLanding-v0), got shape {raw.shape}")
-        obs = raw
-        if self.uses_acceleration:
-            prev = raw if state is None else np.asarray(state, dtype=np.float32).reshape(raw.shape)
+        prev = raw
+        if self.uses_acceleration and state is not None:
             start = raw[..., 5:6] >= self.time_limit_s - 1e-6
             if episode_start is not None:
                 start = start | np.asarray(episode_start, bool).reshape(raw.shape[:-1] + (1,))
-            obs = with_acceleration(raw, np.where(start, raw, prev))
-        act, _ = self.model.predict(scale_observation(obs) if self.scales_observation else obs, deterministic=deterministic)
+            prev = np.where(start, raw, np.asarray(state, dtype=np.float32).reshape(raw.shape))
+        obs = agent_features(raw, prev, acceleration=self.uses_acceleration, scaled=self.scales_observation)
+        act, _ = self.model.predict(obs, deterministic=deterministic)
         act = np.asarray(act, dtype=np.float64)
         if self.rescales_action:
             alpha = self._lo + 0.5 * (np.clip(act, -1.0, 1.0) + 1.0) * (self._hi - self._lo)

@@ -16,7 +16,13 @@ import numpy as np
 from gymnasium import spaces
 
 __all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2",
-           "scale_observation", "ground_acceleration", "with_acceleration"]
+           "scale_observation", "ground_acceleration", "with_acceleration", "agent_features", "wrapper_specs",
+           "chain_flags", "RESCALE", "ACCELERATION", "SCALED"]
+
+#: the wrapper names the agents' code understands (rl-zoo3 ``env_wrapper`` entries)
+RESCALE = "gymnasium.wrappers.RescaleAction"
+ACCELERATION = "agents.wrappers.AccelerationObservation"
+SCALED = "agents.wrappers.ScaledObservation"
 
 #: typical magnitudes of (x'-x'_b [m], z-z_b [m], v_x' [m/s], v_z [m/s], alpha [rad], time left [s])
 OBS_SCALE = np.array([5.0, 1.0, 5.0, 2.0, 1.0, 3.0], dtype=np.float32)
@@ -54,6 +60,33 @@ def ground_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
 def with_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
     """Raw observation (..., 6) followed by the ground acceleration (..., 2), float32."""
     return np.concatenate([np.asarray(obs, dtype=np.float64), ground_acceleration(obs, prev_obs)], axis=-1).astype(np.float32)
+
+
+def agent_features(obs: np.ndarray, prev_obs: np.ndarray, *, acceleration: bool, scaled: bool) -> np.ndarray:
+    """What a policy behind the wrapper chain sees, from raw observations (..., 6)."""
+    out = with_acceleration(obs, prev_obs) if acceleration else np.asarray(obs, np.float32)
+    return scale_observation(out) if scaled else out
+
+
+def wrapper_specs(spec) -> list[tuple[str, dict]]:
+    """rl-zoo3's ``env_wrapper`` entry (a name, or a list of names / {name: kwargs}) as (name, kwargs)."""
+    items = [] if spec is None else ([spec] if isinstance(spec, (str, dict)) else list(spec))
+    out = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+            out.append((name, dict(kwargs or {})))
+        else:
+            raise ValueError(f"env_wrapper: each entry must be a name or {{name: kwargs}}, got {item!r}")
+    return out
+
+
+def chain_flags(spec) -> dict:
+    """Which of the agents' transforms a wrapper chain applies."""
+    names = [n for n, _ in wrapper_specs(spec)]
+    return {"rescale": RESCALE in names, "acceleration": ACCELERATION in names, "scaled": SCALED in names}
 
 
 class ScaledObservation(gym.ObservationWrapper):

@@ -10,15 +10,18 @@ GullLanding-v0:
   # the *randomized* distribution (no wind): with the windy one (+-1.5 m/s, light Dryden)
   # 40 % of episodes admit no successful landing even with foresight
   # (scripts/landing_feasibility.py), and training on it gave 95 % / 0.036 m in randomized
-  # against 98 % / 0.012 m without (seed 0, 3e6 steps)
+  # against 98 % / 0.012 m without (seed 0, 3e6 steps, reward weights accuracy 30 / speed 10)
   env_kwargs:
     init_speed_frac: 0.10
     init_height_m: 0.2
     init_path_angle_rad: 0.05235987755982988
-    # training reward: sharper on accuracy and touchdown speed than the env defaults
+    # training reward: sharper on accuracy and touchdown speed than the env defaults. The
+    # speed/accuracy ratio sets where the agent sits on the miss-vs-speed trade-off (seed 0, 3e6
+    # steps, randomized): 10/30 -> 0.012 m, 4.51 m/s; 15/15 -> 0.028 m, 4.47 m/s;
+    # 25/20 -> 0.035 m, 4.41 m/s; 30/25 -> 0.055 m, 4.38 m/s; 30/20 -> 0.090 m, 4.42 m/s
     reward_weights:
-      accuracy: 30.0
-      touchdown_speed: 10.0
+      accuracy: 20.0
+      touchdown_speed: 25.0
       success: 20.0
   n_envs: 8
   n_timesteps: !!float 3e6

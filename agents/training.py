@@ -7,6 +7,7 @@ env id), so the same file drives `gull train` and `python -m rl_zoo3.train`.
 from __future__ import annotations
 
 import ast
+import math
 import json
 import platform
 import time
@@ -20,7 +21,10 @@ __all__ = ["ALGOS", "load_hyperparams", "train", "load_agent", "AgentPolicy", "d
 ALGOS = ("ppo", "sac")
 ENV_ID = "GullLanding-v0"
 _HERE = Path(__file__).resolve().parent
-_SB3_KEYS = {"n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "normalize", "frame_stack", "callback"}
+_SB3_KEYS = {"n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "normalize", "frame_stack", "callback",
+             "noise_type", "noise_std"}
+#: rl-zoo3's ``noise_type`` values (exploration noise added to off-policy actions, in [-1, 1] units)
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 
 
 def _check_algo(algo: str) -> str:
@@ -53,11 +57,38 @@ def load_hyperparams(algo: str, conf_file: str | Path | None = None) -> dict:
     return dict(data[ENV_ID])
 
 
-def _algo_kwargs(hp: dict) -> dict:
+def _algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
     kw = {k: v for k, v in hp.items() if k not in _SB3_KEYS}
     if isinstance(kw.get("policy_kwargs"), str):  # rl-zoo3 writes it as a Python expression
         kw["policy_kwargs"] = _eval_policy_kwargs(kw["policy_kwargs"])
+    noise = _action_noise(hp, algo, n_actions)
+    if noise is not None:
+        kw["action_noise"] = noise
     return kw
+
+
+def _action_noise(hp: dict, algo: str, n_actions: int):
+    """rl-zoo3's ``noise_type`` / ``noise_std`` as an SB3 action-noise object (None without them).
+
+    SB3 gives each of several envs its own copy (``VectorizedActionNoise``) and resets a
+    copy when its episode ends.
+    """
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    kind, std = hp.get("noise_type"), hp.get("noise_std")
+    if kind is None:
+        if std is not None:
+            raise ValueError("noise_std is given without noise_type (one of " + ", ".join(NOISE_TYPES) + ")")
+        return None
+    if algo == "ppo":
+        raise ValueError("noise_type: action noise is for off-policy algorithms (sac); PPO explores through its policy's std")
+    if not isinstance(kind, str) or kind.strip() not in NOISE_TYPES:
+        raise ValueError(f"noise_type must be one of {', '.join(NOISE_TYPES)}, got {kind!r}")
+    if isinstance(std, bool) or not isinstance(std, (int, float)) or not (std > 0 and math.isfinite(std)):
+        raise ValueError(f"noise_std must be a positive number when noise_type is given, got {std!r}")
+    mean, sigma = np.zeros(n_actions), float(std) * np.ones(n_actions)
+    cls = NormalActionNoise if kind.strip() == "normal" else OrnsteinUhlenbeckActionNoise
+    return cls(mean=mean, sigma=sigma)
 
 
 def _eval_policy_kwargs(text: str) -> dict:
@@ -147,7 +178,8 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     else:
         venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
-    model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu", **_algo_kwargs(hp))
+    model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu",
+                **_algo_kwargs(hp, algo, int(np.prod(venv.action_space.shape))))
     t0 = time.perf_counter()
     model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}")
     wall = time.perf_counter() - t0

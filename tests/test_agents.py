@@ -198,3 +198,31 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
     (tmp_path / "other.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n")
     with pytest.raises(ValueError, match="no entry for GullLanding-v0"):
         load_hyperparams("ppo", tmp_path / "other.yml")
+
+
+def test_rl_zoo_action_noise_keys_build_sb3_noise_and_bad_ones_are_named(tmp_path):
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    from agents.training import _algo_kwargs, train
+
+    kw = _algo_kwargs({"policy": "MlpPolicy", "noise_type": "ornstein-uhlenbeck", "noise_std": 0.3}, "sac", 1)
+    assert "noise_type" not in kw and "noise_std" not in kw
+    noise = kw["action_noise"]
+    assert isinstance(noise, OrnsteinUhlenbeckActionNoise) and np.allclose(noise._sigma, [0.3])
+    assert isinstance(_algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "sac", 1)["action_noise"], NormalActionNoise)
+    assert "action_noise" not in _algo_kwargs({"policy": "MlpPolicy"}, "sac", 1)
+    for hp, match in [({"noise_type": "pink", "noise_std": 0.1}, "noise_type must be one of"),
+                      ({"noise_type": "normal"}, "noise_std must be a positive number"),
+                      ({"noise_type": "normal", "noise_std": -1.0}, "noise_std must be a positive number"),
+                      ({"noise_std": 0.1}, "noise_std is given without noise_type")]:
+        with pytest.raises(ValueError, match=match):
+            _algo_kwargs(hp, "sac", 1)
+    with pytest.raises(ValueError, match="off-policy"):
+        _algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "ppo", 1)
+    # a SAC run with OU noise over 2 envs: SB3 vectorizes the noise, and the model saves
+    conf = tmp_path / "sac.yml"
+    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  learning_starts: 50\n  batch_size: 32\n"
+                    "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n"
+                    "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
+    path = train("sac", timesteps=200, out=tmp_path / "s.zip", progress=False, conf_file=conf)
+    assert path.exists() and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"] == "ornstein-uhlenbeck"

@@ -61,10 +61,30 @@ def _algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
     kw = {k: v for k, v in hp.items() if k not in _SB3_KEYS}
     if isinstance(kw.get("policy_kwargs"), str):  # rl-zoo3 writes it as a Python expression
         kw["policy_kwargs"] = _eval_policy_kwargs(kw["policy_kwargs"])
+    for key in _SCHEDULE_KEYS:
+        if isinstance(kw.get(key), str):
+            kw[key] = _linear_schedule(key, kw[key])
     noise = _action_noise(hp, algo, n_actions)
     if noise is not None:
         kw["action_noise"] = noise
     return kw
+
+
+#: keys that rl-zoo3 lets be written "lin_<initial value>" (a linear decay to 0 over training)
+_SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def _linear_schedule(key: str, text: str):
+    from stable_baselines3.common.utils import LinearSchedule
+
+    kind, _, value = text.partition("_")
+    try:
+        start = float(value)
+    except ValueError:
+        start = math.nan
+    if kind != "lin" or not (math.isfinite(start) and start > 0):
+        raise ValueError(f"{key} must be a number or 'lin_<positive number>' (rl-zoo3's linear schedule), got {text!r}")
+    return LinearSchedule(start, 0.0, 1.0)  # SB3 passes the progress remaining, 1 -> 0
 
 
 def _action_noise(hp: dict, algo: str, n_actions: int):

@@ -200,7 +200,7 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
         load_hyperparams("ppo", tmp_path / "other.yml")
 
 
-def test_rl_zoo_action_noise_keys_build_sb3_noise_and_bad_ones_are_named(tmp_path):
+def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named(tmp_path):
     from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
     from agents.training import _algo_kwargs, train
@@ -219,10 +219,15 @@ def test_rl_zoo_action_noise_keys_build_sb3_noise_and_bad_ones_are_named(tmp_pat
             _algo_kwargs(hp, "sac", 1)
     with pytest.raises(ValueError, match="off-policy"):
         _algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "ppo", 1)
+    lr = _algo_kwargs({"learning_rate": "lin_1e-3"}, "sac", 1)["learning_rate"]  # rl-zoo3's schedule
+    assert np.isclose(lr(1.0), 1e-3) and np.isclose(lr(0.25), 2.5e-4) and lr(0.0) == 0.0
+    for bad in ("exp_1e-3", "lin_x", "lin_-1"):
+        with pytest.raises(ValueError, match="learning_rate must be a number or 'lin_"):
+            _algo_kwargs({"learning_rate": bad}, "sac", 1)
     # a SAC run with OU noise over 2 envs: SB3 vectorizes the noise, and the model saves
     conf = tmp_path / "sac.yml"
     conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  learning_starts: 50\n  batch_size: 32\n"
-                    "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n"
+                    "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n  learning_rate: lin_1e-3\n"
                     "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
     path = train("sac", timesteps=200, out=tmp_path / "s.zip", progress=False, conf_file=conf)
     assert path.exists() and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"] == "ornstein-uhlenbeck"

@@ -157,8 +157,14 @@ def make_agent_env(env_kwargs: dict, seed: int | None = None, wrappers=None):
 
 def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | Path | None = None,
           tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0,
-          conf_file: str | Path | None = None, vec_env: str = "auto") -> Path:
+          conf_file: str | Path | None = None, vec_env: str = "auto", eval_every: int | None = None,
+          eval_episodes: int = 100, eval_scenario: str = "randomized") -> Path:
     """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config).
+
+    ``eval_every``: every that many timesteps, evaluate the current model deterministically
+    on the first ``eval_episodes`` episodes of ``eval_scenario`` and append a row to
+    ``out`` with suffix .curve.csv (a diagnostic learning curve: it does not change the
+    training, and its time is left out of ``wall_time_s``).
 
     ``vec_env``: "batched" collects through :class:`agents.batched.BatchedAgentVecEnv` (one
     kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
@@ -182,7 +188,16 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     if out.suffix != ".zip":
         out = out.with_suffix(".zip")
     meta = out.with_suffix(".json")
-    for p in (out, meta):
+    curve_path = out.with_suffix(".curve.csv") if eval_every is not None else None
+    if eval_every is not None:
+        if isinstance(eval_every, bool) or not isinstance(eval_every, (int, np.integer)) or eval_every < 1:
+            raise ValueError(f"--eval-every must be a positive integer, got {eval_every!r}")
+        if isinstance(eval_episodes, bool) or not isinstance(eval_episodes, (int, np.integer)) or eval_episodes < 1:
+            raise ValueError(f"--eval-episodes must be a positive integer, got {eval_episodes!r}")
+        from .scenarios import scenario_kwargs
+
+        scenario_kwargs(eval_scenario)  # an unknown name fails here, before training
+    for p in (out, meta) + ((curve_path,) if curve_path else ()):
         if p.exists() and not force:
             raise FileExistsError(f"{p}: exists; pass --force to replace it")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -200,19 +215,77 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu",
                 **_algo_kwargs(hp, algo, int(np.prod(venv.action_space.shape))))
+    curve = None
+    if curve_path is not None:
+        from gull_env.landing import LandingConfig
+
+        cfg = LandingConfig.from_kwargs(**env_kwargs)
+        curve = LearningCurveCallback(
+            lambda m: AgentPolicy(m, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
+                                  wrappers=wrappers),
+            curve_path, int(eval_every), int(eval_episodes), eval_scenario)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}")
-    wall = time.perf_counter() - t0
+    model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
+    wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
     model.save(out)
     venv.close()
     config = {
         "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
         "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file), "hyperparams": hp, "env_kwargs": env_kwargs,
         "wrappers": wrappers, "vec_env": type(venv).__name__,
+        "learning_curve": None if curve is None else {"file": curve_path.name, "every": int(eval_every),
+                                                       "episodes": int(eval_episodes), "scenario": eval_scenario,
+                                                       "eval_time_s": curve.eval_time_s},
         "versions": {"stable_baselines3": sb3.__version__, "torch": torch.__version__, "python": platform.python_version()},
     }
     meta.write_text(json.dumps(config, indent=2, default=str) + "\n", encoding="utf-8")
     return out
+
+
+def _learning_curve_callback_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _LearningCurve(BaseCallback):
+        """Every ``every`` timesteps, the landing metrics of the current model (deterministic)."""
+
+        def __init__(self, make_policy, path: Path, every: int, episodes: int, scenario: str):
+            super().__init__()
+            self.make_policy, self.path, self.every = make_policy, Path(path), every
+            self.episodes, self.scenario, self.eval_time_s, self._last = episodes, scenario, 0.0, None
+
+        def _on_training_start(self) -> None:
+            self.path.write_text("timesteps,train_wall_time_s,success_rate,miss_median_m,speed_median_mps\n")
+            self._t0 = time.perf_counter()
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self._next:
+                self._next = (self.num_timesteps // self.every + 1) * self.every
+                self.write_row()
+            return True
+
+        def _on_training_end(self) -> None:
+            if self._last != self.num_timesteps:  # the final model
+                self.write_row()
+
+        def write_row(self) -> None:
+            from .evaluation import run_episodes, summarise
+
+            t = time.perf_counter()
+            train_s = t - self._t0 - self.eval_time_s
+            m = summarise(run_episodes(self.make_policy(self.model), self.scenario, self.episodes, record=False))
+            self.eval_time_s += time.perf_counter() - t
+            self._last = self.num_timesteps
+            with self.path.open("a") as f:
+                f.write(f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
+                        f"{m['speed_median_mps']:.4f}\n")
+
+    return _LearningCurve
+
+
+def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
+    """An SB3 callback writing the landing metrics every ``every`` timesteps to ``path`` (CSV)."""
+    return _learning_curve_callback_class()(make_policy, path, every, episodes, scenario)
 
 
 class AgentPolicy:

@@ -25,7 +25,8 @@ def _cmd_train(args) -> int:
     from agents.training import train
 
     path = train(args.algo, seed=args.seed, timesteps=args.timesteps, out=args.out, tensorboard=args.tensorboard,
-                 progress=not args.no_progress, force=args.force, conf_file=args.conf_file)
+                 progress=not args.no_progress, force=args.force, conf_file=args.conf_file, eval_every=args.eval_every,
+                 eval_episodes=args.eval_episodes, eval_scenario=args.eval_scenario)
     meta = path.with_suffix(".json")
     import json
 
@@ -69,6 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="log to TensorBoard in DIR")
     p.add_argument("--conf-file", default=None, metavar="YML",
                    help="hyperparameters in rl-zoo3's format (default: agents/hyperparams/ALGO.yml)")
+    p.add_argument("--eval-every", type=int, default=None, metavar="N",
+                   help="every N timesteps, evaluate the current model and append to OUT.curve.csv (learning curve)")
+    p.add_argument("--eval-episodes", type=int, default=100, help="episodes per --eval-every row (default: %(default)s)")
+    p.add_argument("--eval-scenario", default="randomized", help="scenario of the learning curve (default: %(default)s)")
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_train)

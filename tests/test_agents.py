@@ -231,3 +231,33 @@ def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named
                     "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
     path = train("sac", timesteps=200, out=tmp_path / "s.zip", progress=False, conf_file=conf)
     assert path.exists() and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"] == "ornstein-uhlenbeck"
+
+
+def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
+    import torch
+
+    from agents.training import load_agent, train
+    from gull_env.cli import main
+
+    conf = tmp_path / "ppo.yml"
+    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+                    "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
+    plain = train("ppo", timesteps=256, out=tmp_path / "a.zip", progress=False, conf_file=conf)
+    curved = train("ppo", timesteps=256, out=tmp_path / "b.zip", progress=False, conf_file=conf,
+                   eval_every=128, eval_episodes=3)
+    pa, pb = (load_agent("ppo", p).model.policy.state_dict() for p in (plain, curved))
+    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    rows = (tmp_path / "b.curve.csv").read_text().splitlines()
+    assert rows[0].split(",") == ["timesteps", "train_wall_time_s", "success_rate", "miss_median_m", "speed_median_mps"]
+    body = [list(map(float, r.split(","))) for r in rows[1:]]
+    assert [int(r[0]) for r in body] == [128, 256]
+    assert all(0.0 <= r[2] <= 1.0 and r[3] >= 0.0 and r[4] > 0.0 for r in body)
+    meta = json.loads(curved.with_suffix(".json").read_text())
+    assert meta["learning_curve"]["episodes"] == 3 and meta["learning_curve"]["eval_time_s"] > 0
+    assert not (tmp_path / "a.curve.csv").exists()
+    for args, match in [(["--eval-every", "0"], "--eval-every must be a positive integer"),
+                        (["--eval-every", "64", "--eval-scenario", "storm"], "unknown scenario 'storm'")]:
+        assert main(["train", "--algo", "ppo", "--conf-file", str(conf), "--out", str(tmp_path / "c.zip"),
+                     "--timesteps", "64", "--no-progress", *args]) == 2
+        assert match in capsys.readouterr().err
+    assert not (tmp_path / "c.zip").exists()

@@ -257,15 +257,20 @@ def _learning_curve_callback_class():
             self.path.write_text("timesteps,train_wall_time_s,success_rate,miss_median_m,speed_median_mps\n")
             self._t0 = time.perf_counter()
             self._next = (self.num_timesteps // self.every + 1) * self.every
+            self._due = False
 
         def _on_step(self) -> bool:
-            if self.num_timesteps >= self._next:
+            if self.num_timesteps >= self._next:  # evaluate after the update that follows this step
                 self._next = (self.num_timesteps // self.every + 1) * self.every
-                self.write_row()
+                self._due = True
             return True
 
+        def _on_rollout_start(self) -> None:  # the previous rollout's update has been made
+            if self._due:
+                self.write_row()
+
         def _on_training_end(self) -> None:
-            if self._last != self.num_timesteps:  # the final model
+            if self._due or self._last != self.num_timesteps:  # the final model, as saved
                 self.write_row()
 
         def write_row(self) -> None:
@@ -275,7 +280,7 @@ def _learning_curve_callback_class():
             train_s = t - self._t0 - self.eval_time_s
             m = summarise(run_episodes(self.make_policy(self.model), self.scenario, self.episodes, record=False))
             self.eval_time_s += time.perf_counter() - t
-            self._last = self.num_timesteps
+            self._last, self._due = self.num_timesteps, False
             with self.path.open("a") as f:
                 f.write(f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
                         f"{m['speed_median_mps']:.4f}\n")

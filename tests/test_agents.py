@@ -252,6 +252,10 @@ def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
     body = [list(map(float, r.split(","))) for r in rows[1:]]
     assert [int(r[0]) for r in body] == [128, 256]
     assert all(0.0 <= r[2] <= 1.0 and r[3] >= 0.0 and r[4] > 0.0 for r in body)
+    from agents.evaluation import run_episodes, summarise
+
+    final = summarise(run_episodes(load_agent("ppo", curved), "randomized", 3, record=False))  # the last row is the saved model
+    assert np.allclose(body[-1][2:], [final["success_rate"], final["miss_median_m"], final["speed_median_mps"]], atol=1e-4)
     meta = json.loads(curved.with_suffix(".json").read_text())
     assert meta["learning_curve"]["episodes"] == 3 and meta["learning_curve"]["eval_time_s"] > 0
     assert not (tmp_path / "a.curve.csv").exists()

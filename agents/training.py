@@ -102,12 +102,13 @@ def _action_noise(hp: dict, algo: str, n_actions: int):
         return None
     if algo == "ppo":
         raise ValueError("noise_type: action noise is for off-policy algorithms (sac); PPO explores through its policy's std")
-    if not isinstance(kind, str) or kind.strip() not in NOISE_TYPES:
+    name = kind.strip() if isinstance(kind, str) else None
+    if name not in NOISE_TYPES:
         raise ValueError(f"noise_type must be one of {', '.join(NOISE_TYPES)}, got {kind!r}")
     if isinstance(std, bool) or not isinstance(std, (int, float)) or not (std > 0 and math.isfinite(std)):
         raise ValueError(f"noise_std must be a positive number when noise_type is given, got {std!r}")
     mean, sigma = np.zeros(n_actions), float(std) * np.ones(n_actions)
-    cls = NormalActionNoise if kind.strip() == "normal" else OrnsteinUhlenbeckActionNoise
+    cls = NormalActionNoise if name == "normal" else OrnsteinUhlenbeckActionNoise
     return cls(mean=mean, sigma=sigma)
 
 
@@ -190,10 +191,9 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     meta = out.with_suffix(".json")
     curve_path = out.with_suffix(".curve.csv") if eval_every is not None else None
     if eval_every is not None:
-        if isinstance(eval_every, bool) or not isinstance(eval_every, (int, np.integer)) or eval_every < 1:
-            raise ValueError(f"--eval-every must be a positive integer, got {eval_every!r}")
-        if isinstance(eval_episodes, bool) or not isinstance(eval_episodes, (int, np.integer)) or eval_episodes < 1:
-            raise ValueError(f"--eval-episodes must be a positive integer, got {eval_episodes!r}")
+        for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{flag} must be a positive integer, got {value!r}")
         from .scenarios import scenario_kwargs
 
         scenario_kwargs(eval_scenario)  # an unknown name fails here, before training
@@ -221,8 +221,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
 
         cfg = LandingConfig.from_kwargs(**env_kwargs)
         curve = LearningCurveCallback(
-            lambda m: AgentPolicy(m, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
-                                  wrappers=wrappers),
+            lambda m: _agent_policy(m, algo, cfg, wrappers),
             curve_path, int(eval_every), int(eval_episodes), eval_scenario)
     t0 = time.perf_counter()
     model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
@@ -242,7 +241,11 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     return out
 
 
-def _learning_curve_callback_class():
+def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
+    """An SB3 callback writing the landing metrics every ``every`` timesteps to ``path`` (CSV).
+
+    The class is defined here so that importing this module does not import SB3.
+    """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _LearningCurve(BaseCallback):
@@ -285,12 +288,7 @@ def _learning_curve_callback_class():
                 f.write(f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
                         f"{m['speed_median_mps']:.4f}\n")
 
-    return _LearningCurve
-
-
-def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
-    """An SB3 callback writing the landing metrics every ``every`` timesteps to ``path`` (CSV)."""
-    return _learning_curve_callback_class()(make_policy, path, every, episodes, scenario)
+    return _LearningCurve(make_policy, path, every, episodes, scenario)
 
 
 class AgentPolicy:
@@ -343,6 +341,12 @@ class AgentPolicy:
         return alpha.astype(np.float32), (raw.copy() if self.uses_acceleration else state)
 
 
+def _agent_policy(model, algo: str, cfg, wrappers) -> AgentPolicy:
+    """``model`` behind the raw interface of the env configured by ``cfg`` (a LandingConfig)."""
+    return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
+                       wrappers=wrappers)
+
+
 def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
     """Load a saved agent (default: the committed model of ``algo``)."""
     import stable_baselines3 as sb3
@@ -366,7 +370,6 @@ def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:
     except Exception as exc:  # a corrupt or foreign zip
         raise ValueError(f"{path}: cannot load as an SB3 {algo.upper()} model ({exc})") from None
     try:
-        return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
-                           wrappers=wrappers)
+        return _agent_policy(model, algo, cfg, wrappers)
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None

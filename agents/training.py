@@ -159,13 +159,17 @@ def make_agent_env(env_kwargs: dict, seed: int | None = None, wrappers=None):
 def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | Path | None = None,
           tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0,
           conf_file: str | Path | None = None, vec_env: str = "auto", eval_every: int | None = None,
-          eval_episodes: int = 100, eval_scenario: str = "randomized") -> Path:
+          eval_episodes: int = 100, eval_scenario: str = "randomized", num_threads: int | None = None) -> Path:
     """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config).
 
     ``eval_every``: every that many timesteps, evaluate the current model deterministically
     on the first ``eval_episodes`` episodes of ``eval_scenario`` and append a row to
     ``out`` with suffix .curve.csv (a diagnostic learning curve: it does not change the
     training, and its time is left out of ``wall_time_s``).
+
+    ``num_threads``: PyTorch's intra-op threads (rl-zoo3's ``--num-threads``); None keeps
+    PyTorch's default. The thread count can change the last bits of the float sums, so the
+    count used is recorded in the JSON.
 
     ``vec_env``: "batched" collects through :class:`agents.batched.BatchedAgentVecEnv` (one
     kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
@@ -180,6 +184,8 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     from .batched import BatchedAgentVecEnv, batchable
 
     _check_algo(algo)
+    if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
+        raise ValueError(f"--num-threads must be a positive integer, got {num_threads!r}")
     hp = load_hyperparams(algo, conf_file)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
@@ -212,6 +218,9 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
         venv.seed(seed)
     else:
         venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed)
+    threads_before = torch.get_num_threads()
+    if num_threads is not None:
+        torch.set_num_threads(int(num_threads))  # restored below: train() leaves the process as it found it
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu",
                 **_algo_kwargs(hp, algo, int(np.prod(venv.action_space.shape))))
@@ -224,14 +233,18 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
             lambda m: _agent_policy(m, algo, cfg, wrappers),
             curve_path, int(eval_every), int(eval_episodes), eval_scenario)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
-    wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
+    try:
+        model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
+        wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
+        threads_used = torch.get_num_threads()
+    finally:
+        torch.set_num_threads(threads_before)
     model.save(out)
     venv.close()
     config = {
         "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
         "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file), "hyperparams": hp, "env_kwargs": env_kwargs,
-        "wrappers": wrappers, "vec_env": type(venv).__name__,
+        "wrappers": wrappers, "vec_env": type(venv).__name__, "torch_threads": threads_used,
         "learning_curve": None if curve is None else {"file": curve_path.name, "every": int(eval_every),
                                                        "episodes": int(eval_episodes), "scenario": eval_scenario,
                                                        "eval_time_s": curve.eval_time_s},

@@ -26,7 +26,7 @@ def _cmd_train(args) -> int:
 
     path = train(args.algo, seed=args.seed, timesteps=args.timesteps, out=args.out, tensorboard=args.tensorboard,
                  progress=not args.no_progress, force=args.force, conf_file=args.conf_file, eval_every=args.eval_every,
-                 eval_episodes=args.eval_episodes, eval_scenario=args.eval_scenario)
+                 eval_episodes=args.eval_episodes, eval_scenario=args.eval_scenario, num_threads=args.num_threads)
     meta = path.with_suffix(".json")
     import json
 
@@ -74,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="every N timesteps, evaluate the current model and append to OUT.curve.csv (learning curve)")
     p.add_argument("--eval-episodes", type=int, default=100, help="episodes per --eval-every row (default: %(default)s)")
     p.add_argument("--eval-scenario", default="randomized", help="scenario of the learning curve (default: %(default)s)")
+    p.add_argument("--num-threads", type=int, default=None, metavar="N",
+                   help="PyTorch threads (default: PyTorch's own; 1 is as fast for these small networks)")
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_train)

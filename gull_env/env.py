@@ -64,6 +64,9 @@ class GullLandingEnv(gym.Env):
     - `accuracy` [10.0]: at the end of the episode, minus the miss distance [m];
     - `touchdown_speed` [1.0]: at the end of the episode, minus the speed [m/s] at the event
       (touchdown, ditching, overshoot, ...), so that landing never costs more than missing;
+      the speed is counted from `touchdown_speed_ref_mps` (0 by default), a constant offset
+      of every end event that changes nothing undiscounted but, with a discount, removes the
+      pull towards longer episodes that a large end penalty gives;
     - `success` [10.0]: +1 on a successful landing (landed with speed <= `safe_speed_mps`);
     - `ditch` [5.0]: -1 on ditching, leaving the region or (if it ends the episode) somersaulting;
     - `stall` [1.0]: minus the time [s] in the frame with airspeed below `stall_speed_mps`;
@@ -110,6 +113,7 @@ class GullLandingEnv(gym.Env):
     - `action_mode="alpha"` or `"alpha_rate"`, `alpha_low_rad=-0.5`, `alpha_high_rad=1.8`,
       `max_alpha_rate_radps=8.0`, `wing_lag_s=0.0` (first-order lag time constant, "alpha" mode);
     - `capture_radius_m=0.2`, `safe_speed_mps=5.0`, `stall_speed_mps=2.0`,
+      `touchdown_speed_ref_mps=0.0` (see Rewards),
       `somersault_terminates=False`, `x_back_m=20.0`, `z_max_m=12.0`, `v_max_mps=25.0`,
       `water_z_m=0.0`;
     - `buoy_m=None`, `start_m=None` (None: the reference flight's), `v0_mps=(5.3, -0.2)`,

@@ -66,6 +66,7 @@ class LandingConfig:
     capture_radius_m: float = 0.2
     safe_speed_mps: float = 5.0
     stall_speed_mps: float = 2.0
+    touchdown_speed_ref_mps: float = 0.0
     somersault_terminates: bool = False
     x_back_m: float = 20.0
     z_max_m: float = 12.0
@@ -128,6 +129,7 @@ class LandingConfig:
                      "x_back_m", "z_max_m", "v_max_mps", "gust_length_s"):
             num(name, 0.0, lo_open=True)
         num("stall_speed_mps", 0.0)
+        num("touchdown_speed_ref_mps", 0.0)
         num("gust_mps")
         num("water_z_m")
         num("alpha_low_rad", -math.pi, math.pi)
@@ -257,6 +259,7 @@ class LandingConfig:
         c[_C_R] = self.capture_radius_m
         c[_C_SAFE] = self.safe_speed_mps
         c[_C_STALL] = self.stall_speed_mps
+        c[_C_VREF] = self.touchdown_speed_ref_mps
         c[_C_SOM] = 1.0 if self.somersault_terminates else 0.0
         c[_C_XBACK], c[_C_ZMAX], c[_C_VMAX], c[_C_WATER] = self.x_back_m, self.z_max_m, self.v_max_mps, self.water_z_m
         c[_C_TLIM] = self.time_limit_s
@@ -277,7 +280,7 @@ class LandingConfig:
 
 # indices into the kernel's configuration vector
 (_C_MODE, _C_LO, _C_HI, _C_RATE, _C_LAG, _C_MODEL, _C_CL, _C_CD, _C_AS, _C_CD0, _C_K, _C_G, _C_DT, _C_NSUB, _C_R,
- _C_SAFE, _C_STALL, _C_SOM, _C_XBACK, _C_ZMAX, _C_VMAX, _C_WATER, _C_TLIM, _C_NFRAMES, _C_SIZE) = range(25)
+ _C_SAFE, _C_STALL, _C_SOM, _C_XBACK, _C_ZMAX, _C_VMAX, _C_WATER, _C_TLIM, _C_NFRAMES, _C_VREF, _C_SIZE) = range(26)
 
 
 @njit(cache=True)
@@ -398,7 +401,7 @@ def _frame_kernel(state, buoy, action, wind, cfg, weights, outcome, touchdown, t
         done = code != FLYING
         terms[i, 0] = weights[0] * (d_start - miss)
         terms[i, 1] = -weights[1] * miss if done else 0.0
-        terms[i, 2] = -weights[2] * speed if done else 0.0
+        terms[i, 2] = -weights[2] * (speed - cfg[_C_VREF]) if done else 0.0
         terms[i, 3] = weights[3] if success else 0.0
         terms[i, 4] = -weights[4] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0
         terms[i, 5] = -weights[5] * stall_time

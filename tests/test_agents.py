@@ -185,9 +185,15 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
     conf = tmp_path / "ppo.yml"
     conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
                     "  n_timesteps: 128\n  env_wrapper:\n    - agents.wrappers.ScaledObservation\n")
-    path = train("ppo", timesteps=128, out=tmp_path / "m.zip", progress=False, conf_file=conf)
+    import torch
+
+    threads = torch.get_num_threads()
+    path = train("ppo", timesteps=128, out=tmp_path / "m.zip", progress=False, conf_file=conf, num_threads=1)
     meta = json.loads(path.with_suffix(".json").read_text())
     assert meta["hyperparams_file"] == str(conf) and meta["wrappers"] == ["agents.wrappers.ScaledObservation"]
+    assert meta["torch_threads"] == 1 and torch.get_num_threads() == threads  # recorded, then restored
+    with pytest.raises(ValueError, match="--num-threads must be a positive integer"):
+        train("ppo", timesteps=128, out=tmp_path / "m2.zip", progress=False, conf_file=conf, num_threads=0)
     agent = load_agent("ppo", path)  # no RescaleAction: the model acts in alpha [rad] itself
     assert agent.scales_observation and not agent.rescales_action and not agent.uses_acceleration
     obs = np.zeros((4, 6), np.float32)

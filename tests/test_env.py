@@ -197,6 +197,20 @@ def test_success_needs_a_slow_touchdown():
     assert slow["reward_terms"]["success"] == 10.0 and fast["reward_terms"]["success"] == 0.0
 
 
+def test_touchdown_speed_is_counted_from_its_reference():
+    ref = load_reference_flight()
+    xb, zb = ref.landing_point
+    start = {"state": (xb - 0.5, zb, 6.0, 0.0)}
+    base = _episode_end(options=start, reward_weights={"touchdown_speed": 2.0})[4]
+    shifted = _episode_end(options=start, reward_weights={"touchdown_speed": 2.0}, touchdown_speed_ref_mps=4.5)[4]
+    speed = base["touchdown"]["speed_mps"]
+    assert base["reward_terms"]["touchdown_speed"] == pytest.approx(-2.0 * speed)
+    assert shifted["reward_terms"]["touchdown_speed"] == pytest.approx(-2.0 * (speed - 4.5))
+    assert shifted["touchdown"] == base["touchdown"]
+    with pytest.raises(ValueError, match="touchdown_speed_ref_mps"):
+        gym.make("GullLanding-v0", touchdown_speed_ref_mps=-1.0)
+
+
 def test_ditching_stops_at_the_water_surface():
     obs, r, term, trunc, info = _episode_end(action=-0.5)
     assert info["outcome"] == "ditched" and term

@@ -18,6 +18,7 @@ METRICS = ("success_rate", "landed_rate", "ditched_rate", "overshot_rate", "miss
            "speed_median_mps", "n_episodes")
 OUTPUT_FILES = ("evaluation.json", "evaluation.md", "alpha_traces.png", "trajectories.png", "distributions.png")
 FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 + ~0.1 rad)
+FULL_FLARE_ALPHA_RAD = 1.0  # "full" flare: alpha above this (drag near its maximum, lift falling)
 
 
 def resolve_policies(names, model_dir=None) -> dict:
@@ -86,10 +87,10 @@ def summarise(run: dict) -> dict:
     }
 
 
-def flare_onset_s(trace) -> float | None:
-    """First time [s] alpha exceeds FLARE_ALPHA_RAD in a (t, alpha, x, z) trace."""
+def flare_onset_s(trace, level_rad: float = FLARE_ALPHA_RAD) -> float | None:
+    """First time [s] alpha exceeds ``level_rad`` in a (t, alpha, x, z) trace."""
     for t, a, _, _ in trace:
-        if a > FLARE_ALPHA_RAD:
+        if a > level_rad:
             return t
     return None
 
@@ -99,8 +100,12 @@ def strategy(trace) -> dict:
     arr = np.array(trace)
     onset = flare_onset_s(trace)
     before = arr[arr[:, 0] <= (onset if onset is not None else arr[-1, 0]), 1]
+    # sample k holds alpha over the frame (t[k-1], t[k]] that ends at t[k]
+    above = arr[1:, 1] > FULL_FLARE_ALPHA_RAD
     return {"flare_onset_s": onset, "alpha_mean_before_flare_rad": float(np.mean(before)),
-            "alpha_max_rad": float(arr[:, 1].max()), "episode_end_s": float(arr[-1, 0])}
+            "alpha_max_rad": float(arr[:, 1].max()), "episode_end_s": float(arr[-1, 0]),
+            "full_flare_s": flare_onset_s(trace, FULL_FLARE_ALPHA_RAD),
+            "time_above_full_flare_s": float(np.sum(np.diff(arr[:, 0])[above]))}
 
 
 def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episodes: int = 100, *, model_dir=None,
@@ -154,9 +159,11 @@ def markdown_table(results: dict, strategies: dict, episodes: int) -> str:
                          f"{m['overshot_rate']:.0%} | {m['miss_median_m']:.3f} | {m['miss_p95_m']:.3f} | {m['speed_median_mps']:.2f} |")
     if strategies:
         lines += ["", f"Strategy in the nominal episode (flare onset: alpha first above {FLARE_ALPHA_RAD} rad):", "",
-                  "| policy | alpha before flare [rad] | flare onset [s] | max alpha [rad] | episode end [s] |",
-                  "| --- | --- | --- | --- | --- |"]
+                  f"| policy | alpha before flare [rad] | flare onset [s] | alpha first above {FULL_FLARE_ALPHA_RAD} rad [s] "
+                  f"| time above {FULL_FLARE_ALPHA_RAD} rad [s] | max alpha [rad] | episode end [s] |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
         for name, st in strategies.items():
-            onset = "never" if st["flare_onset_s"] is None else f"{st['flare_onset_s']:.3f}"
-            lines.append(f"| {name} | {st['alpha_mean_before_flare_rad']:.3f} | {onset} | {st['alpha_max_rad']:.3f} | {st['episode_end_s']:.3f} |")
+            onset, full = ("never" if v is None else f"{v:.3f}" for v in (st["flare_onset_s"], st["full_flare_s"]))
+            lines.append(f"| {name} | {st['alpha_mean_before_flare_rad']:.3f} | {onset} | {full} | {st['time_above_full_flare_s']:.3f} "
+                         f"| {st['alpha_max_rad']:.3f} | {st['episode_end_s']:.3f} |")
     return "\n".join(lines) + "\n"

@@ -104,6 +104,21 @@ def test_gull_evaluate_end_to_end(tmp_path, capsys):
     assert "| seagull | nominal |" in (out / "evaluation.md").read_text()
 
 
+def test_strategy_numbers_of_a_known_alpha_trace():
+    from agents.evaluation import strategy
+
+    dt = 0.1  # frames of 0.1 s; sample k holds alpha over (t[k-1], t[k]]
+    alphas = [0.4, 0.4, 0.4, 0.7, 1.2, 1.5, 1.1, 0.9]
+    trace = [(k * dt, a, 0.0, 0.0) for k, a in enumerate(alphas)]
+    st = strategy(trace)
+    assert st["flare_onset_s"] == pytest.approx(0.3) and st["full_flare_s"] == pytest.approx(0.4)
+    assert st["time_above_full_flare_s"] == pytest.approx(0.3)  # frames ending at 0.4, 0.5 and 0.6 s
+    assert st["alpha_mean_before_flare_rad"] == pytest.approx(np.mean([0.4, 0.4, 0.4, 0.7]))
+    assert st["alpha_max_rad"] == 1.5 and st["episode_end_s"] == pytest.approx(0.7)
+    glide = strategy([(k * dt, 0.39, 0.0, 0.0) for k in range(5)])
+    assert glide["flare_onset_s"] is None and glide["full_flare_s"] is None and glide["time_above_full_flare_s"] == 0.0
+
+
 def test_bad_names_and_missing_models_give_clear_errors(tmp_path, capsys):
     with pytest.raises(ValueError, match="unknown policy 'hawk'"):
         evaluate(tmp_path / "a", ["hawk"], ["nominal"], 1)

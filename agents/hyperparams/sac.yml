@@ -15,6 +15,11 @@ GullLanding-v0:
     init_path_angle_rad: 0.05235987755982988
     # training reward: sharper on accuracy and touchdown speed than the env defaults
     # (1 env x 1.2e5 steps, accuracy 60 / speed 10: 98 %, 0.014 m, 4.77 m/s in randomized)
+    # and the touchdown speed counted from 4.5 m/s: the same ranking of landings, but the end
+    # penalty is no longer about -25 x 4.5 = -112 (which with gamma 0.99 rewards a longer
+    # flight and dwarfs the 0.1 m/s differences the critic must resolve). Seed 0 without the
+    # offset: 98 %, 0.017 m, 4.64 m/s; with it: 96 %, 0.034 m, 4.50 m/s
+    touchdown_speed_ref_mps: 4.5
     reward_weights:
       accuracy: 30.0
       touchdown_speed: 25.0

@@ -218,9 +218,6 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
         venv.seed(seed)
     else:
         venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed)
-    threads_before = torch.get_num_threads()
-    if num_threads is not None:
-        torch.set_num_threads(int(num_threads))  # restored below: train() leaves the process as it found it
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu",
                 **_algo_kwargs(hp, algo, int(np.prod(venv.action_space.shape))))
@@ -232,8 +229,11 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
         curve = LearningCurveCallback(
             lambda m: _agent_policy(m, algo, cfg, wrappers),
             curve_path, int(eval_every), int(eval_episodes), eval_scenario)
+    threads_before = torch.get_num_threads()
     t0 = time.perf_counter()
     try:
+        if num_threads is not None:
+            torch.set_num_threads(int(num_threads))  # restored below: train() leaves the process as it found it
         model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
         wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
         threads_used = torch.get_num_threads()

@@ -286,3 +286,20 @@ def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
                      "--timesteps", "64", "--no-progress", *args]) == 2
         assert match in capsys.readouterr().err
     assert not (tmp_path / "c.zip").exists()
+
+
+def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
+    import torch
+
+    from agents.bench import sac_update_ms
+
+    before = torch.get_num_threads()
+    r = sac_update_ms((1, before), repeats=2, gradient_steps=3)
+    assert torch.get_num_threads() == before
+    assert set(r["ms_per_step"]) == {1, before} and all(len(v) == 2 for v in r["all_ms"].values())
+    assert all(0.0 < ms < 1e4 for ms in r["ms_per_step"].values())
+    assert r["ratio_to_default"][before] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="gradient_steps must be a positive integer"):
+        sac_update_ms((1,), gradient_steps=0)
+    with pytest.raises(ValueError, match="thread_counts must be positive integers"):
+        sac_update_ms((0,))

@@ -1,0 +1,55 @@
+"""Benchmark behind scripts/bench_sac_threads.py (measured, not asserted in tests).
+
+How long one SAC update (actor, two critics, entropy coefficient, target networks) takes
+with each PyTorch thread count, for the committed SAC set-up: the named peer is the same
+update with PyTorch's default thread count, measured in the same run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+
+def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int = 500, conf_file=None) -> dict:
+    """Median milliseconds per SAC gradient step for each thread count, and the ratio to the default.
+
+    The model is the committed SAC set-up (network, batch size, n_envs from
+    agents/hyperparams/sac.yml, or ``conf_file``); its buffer is filled with
+    ``learning_starts`` random transitions first. Thread counts are interleaved within each
+    repeat, so a slow spell of the machine affects them alike. The process's thread count
+    is restored at the end.
+    """
+    import stable_baselines3 as sb3
+    import torch
+
+    from .batched import BatchedAgentVecEnv
+    from .training import DEFAULT_WRAPPERS, _algo_kwargs, load_hyperparams
+
+    for name, v in (("repeats", repeats), ("gradient_steps", gradient_steps)):
+        if not isinstance(v, int) or v < 1:
+            raise ValueError(f"{name} must be a positive integer, got {v!r}")
+    counts = list(dict.fromkeys(int(c) for c in thread_counts))  # each count once, in the given order
+    if not counts or min(counts) < 1:
+        raise ValueError(f"thread_counts must be positive integers, got {thread_counts!r}")
+    hp = load_hyperparams("sac", conf_file)
+    default = torch.get_num_threads()
+    venv = BatchedAgentVecEnv(int(hp.get("n_envs", 1)), dict(hp.get("env_kwargs") or {}), hp.get("env_wrapper", DEFAULT_WRAPPERS))
+    venv.seed(0)
+    model = sb3.SAC(hp["policy"], venv, seed=0, device="cpu", **_algo_kwargs(hp, "sac", 1))
+    times = {c: [] for c in counts}
+    try:
+        model.learn(total_timesteps=int(model.learning_starts) + 1)  # fill the buffer, one update
+        for _ in range(repeats):
+            for c in counts:
+                torch.set_num_threads(c)
+                t0 = time.perf_counter()
+                model.train(gradient_steps=gradient_steps, batch_size=model.batch_size)
+                times[c].append((time.perf_counter() - t0) / gradient_steps * 1e3)
+    finally:
+        torch.set_num_threads(default)
+        venv.close()
+    med = {c: statistics.median(v) for c, v in times.items()}
+    peer = med[default] if default in med else None
+    return {"default_threads": default, "ms_per_step": med, "all_ms": times,
+            "ratio_to_default": {c: (m / peer if peer else None) for c, m in med.items()}}

@@ -24,11 +24,10 @@ def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int
     import torch
 
     from .batched import BatchedAgentVecEnv
-    from .training import DEFAULT_WRAPPERS, _algo_kwargs, load_hyperparams
+    from .training import DEFAULT_WRAPPERS, _algo_kwargs, _check_positive_int, load_hyperparams
 
     for name, v in (("repeats", repeats), ("gradient_steps", gradient_steps)):
-        if not isinstance(v, int) or v < 1:
-            raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        _check_positive_int(name, v)
     counts = list(dict.fromkeys(int(c) for c in thread_counts))  # each count once, in the given order
     if not counts or min(counts) < 1:
         raise ValueError(f"thread_counts must be positive integers, got {thread_counts!r}")

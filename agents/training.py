@@ -27,6 +27,12 @@ _SB3_KEYS = {"n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "no
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 
 
+def _check_positive_int(name: str, value) -> None:
+    """Raise ValueError naming ``name`` unless ``value`` is an integer >= 1 (bool is not)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+
+
 def _check_algo(algo: str) -> str:
     if algo not in ALGOS:
         raise ValueError(f"--algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -184,8 +190,8 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     from .batched import BatchedAgentVecEnv, batchable
 
     _check_algo(algo)
-    if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
-        raise ValueError(f"--num-threads must be a positive integer, got {num_threads!r}")
+    if num_threads is not None:
+        _check_positive_int("--num-threads", num_threads)
     hp = load_hyperparams(algo, conf_file)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
@@ -198,8 +204,7 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     curve_path = out.with_suffix(".curve.csv") if eval_every is not None else None
     if eval_every is not None:
         for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{flag} must be a positive integer, got {value!r}")
+            _check_positive_int(flag, value)
         from .scenarios import scenario_kwargs
 
         scenario_kwargs(eval_scenario)  # an unknown name fails here, before training

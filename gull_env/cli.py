@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-episodes", type=int, default=100, help="episodes per --eval-every row (default: %(default)s)")
     p.add_argument("--eval-scenario", default="randomized", help="scenario of the learning curve (default: %(default)s)")
     p.add_argument("--num-threads", type=int, default=None, metavar="N",
-                   help="PyTorch threads (default: PyTorch's own; 1 is as fast for these small networks)")
+                   help="PyTorch threads (default: PyTorch's own; 1 was faster here for these small networks)")
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_train)

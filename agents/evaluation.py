@@ -16,6 +16,8 @@ __all__ = ["evaluate", "run_episodes", "POLICY_NAMES", "METRICS", "flare_onset_s
 POLICY_NAMES = ("seagull", "ppo", "sac", "glide", "flare")
 METRICS = ("success_rate", "landed_rate", "ditched_rate", "overshot_rate", "miss_median_m", "miss_p95_m",
            "speed_median_mps", "n_episodes")
+#: LandingConfig fields that change the reward but not the flight (episodes stay the same)
+REWARD_KWARGS = ("reward_weights", "touchdown_speed_ref_mps", "safe_speed_mps", "stall_speed_mps")
 OUTPUT_FILES = ("evaluation.json", "evaluation.md", "alpha_traces.png", "trajectories.png", "distributions.png")
 FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 + ~0.1 rad)
 FULL_FLARE_ALPHA_RAD = 1.0  # "full" flare: alpha above this (drag near its maximum, lift falling)
@@ -36,12 +38,23 @@ def resolve_policies(names, model_dir=None) -> dict:
     return out
 
 
-def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None, record: bool = True) -> dict:
-    """Run ``n_episodes`` first episodes in parallel in the batched env (episode k: seed + k)."""
+def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None, record: bool = True, *,
+                 reward_kwargs: dict | None = None, gamma: float = 1.0) -> dict:
+    """Run ``n_episodes`` first episodes in parallel in the batched env (episode k: seed + k).
+
+    ``reward_kwargs``: env keywords that change only the reward (:data:`REWARD_KWARGS`) on top
+    of the scenario's, so the episodes stay those of ``gull evaluate``. The run's
+    ``return`` / ``discounted_return`` (per frame ``gamma``) / ``reward_terms`` are per episode.
+    """
     from gull_env.landing import OUTCOMES
     from gull_env.vector_env import GullLandingVectorEnv
 
     kwargs = scenario_kwargs(scenario)
+    extra = set(reward_kwargs or {}) - set(REWARD_KWARGS)
+    if extra:
+        raise ValueError(f"reward_kwargs: {sorted(extra)} would change the episodes, not only the reward; "
+                         f"allowed: {', '.join(REWARD_KWARGS)}")
+    kwargs.update(reward_kwargs or {})
     seed = SCENARIO_SEEDS[scenario] if seed is None else seed
     venv = GullLandingVectorEnv(num_envs=n_episodes, **kwargs)
     obs, _ = venv.reset(seed=seed, options={"nominal": True} if scenario == "nominal" else None)
@@ -53,12 +66,18 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
     xb, zb = venv.config.buoy_m
     traces = [[(0.0, float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb))] for i in range(n)] if record else None
     state, start = None, np.ones(n, bool)
+    ret, ret_disc, discount, terms = np.zeros(n), np.zeros(n), 1.0, {}
     for _ in range(venv.config.max_frames + 1):
         act, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
         start = np.zeros(n, bool)
         act = np.asarray(act, dtype=np.float32).reshape(n, 1)
         act[~live] = 0.0
-        obs, _, term, trunc, info = venv.step(act)
+        obs, reward, term, trunc, info = venv.step(act)
+        ret += np.where(live, reward, 0.0)
+        ret_disc += np.where(live, discount * reward, 0.0)
+        discount *= gamma
+        for k, v in info["reward_terms"].items():
+            terms[k] = terms.get(k, 0.0) + np.where(live, v, 0.0)
         ended = live & (term | trunc)
         if record:
             for i in np.flatnonzero(live):
@@ -72,7 +91,8 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
         if not live.any():
             break
     assert set(outcome) <= set(OUTCOMES)
-    return {"outcome": outcome, "success": success, **td, "traces": traces}
+    return {"outcome": outcome, "success": success, **td, "traces": traces,
+            "return": ret, "discounted_return": ret_disc, "reward_terms": terms}
 
 
 def summarise(run: dict) -> dict:

@@ -9,11 +9,11 @@ caps the success rate any agent can reach (up to the search missing a solution).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from .jsonout import write_json
 from .scenarios import SCENARIO_SEEDS, scenario_kwargs
 
 __all__ = ["open_loop_bound", "write_bound"]
@@ -56,9 +56,4 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
 
 
 def write_bound(result: dict, out: str | Path, force: bool = False) -> Path:
-    out = Path(out)
-    if out.exists() and not force:
-        raise FileExistsError(f"{out}: exists; pass --force to replace it")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    return out
+    return write_json(result, out, force)

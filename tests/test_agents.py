@@ -303,3 +303,50 @@ def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
         sac_update_ms((1,), gradient_steps=0)
     with pytest.raises(ValueError, match="thread_counts must be positive integers"):
         sac_update_ms((0,))
+
+
+def test_scores_under_a_training_reward_are_the_evaluate_episodes_and_sum_their_terms(tmp_path):
+    from agents.evaluation import summarise
+    from agents.scoring import score_under_reward, scores_table
+    from gull_env.landing import REWARD_TERMS
+
+    r = score_under_reward(["flare", "glide"], "sac", episodes=5)
+    from agents.training import hyperparams_path
+
+    w = yaml.safe_load(hyperparams_path("sac").read_text())["GullLanding-v0"]["env_kwargs"]["reward_weights"]
+    for name in ("flare", "glide"):
+        s = r["scores"][name]
+        ref = summarise(run_episodes(make_policy(name), "randomized", 5, record=False))
+        assert s["success_rate"] == ref["success_rate"] and s["miss_median_m"] == ref["miss_median_m"]
+        assert s["return_mean"] == pytest.approx(sum(s["terms_mean"][k] for k in REWARD_TERMS), abs=1e-9)
+        assert s["terms_mean"]["success"] == pytest.approx(w["success"] * s["success_rate"])
+        assert s["discounted_return_mean"] != pytest.approx(s["return_mean"])  # gamma 0.99 from sac.yml
+    assert r["gamma"] == 0.99 and "| flare |" in scores_table(r)
+
+    # another reward, the same flights: no accuracy weight, gamma 1
+    conf = yaml.safe_load(hyperparams_path("sac").read_text())
+    conf["GullLanding-v0"]["env_kwargs"]["reward_weights"]["accuracy"] = 0.0
+    conf["GullLanding-v0"]["gamma"] = 1.0
+    f = tmp_path / "sac.yml"
+    f.write_text(yaml.safe_dump(conf))
+    r2 = score_under_reward(["flare"], "sac", f, episodes=5)
+    s, s2 = r["scores"]["flare"], r2["scores"]["flare"]
+    assert s2["terms_mean"]["accuracy"] == 0.0 and s["terms_mean"]["accuracy"] < 0.0
+    assert s2["miss_median_m"] == s["miss_median_m"] and s2["discounted_return_mean"] == pytest.approx(s2["return_mean"])
+
+
+def test_scoring_rejects_bad_input_by_name():
+    from agents.scoring import score_under_reward
+
+    with pytest.raises(ValueError, match="init_height_m.*would change the episodes"):
+        run_episodes(make_policy("glide"), "randomized", 2, record=False, reward_kwargs={"init_height_m": 0.5})
+    with pytest.raises(ValueError, match="unknown policy 'hawk'"):
+        score_under_reward(["hawk"], episodes=2)
+    with pytest.raises(ValueError, match="unknown scenario 'storm'"):
+        score_under_reward(["glide"], scenario="storm", episodes=2)
+    with pytest.raises(ValueError, match="--episodes"):
+        score_under_reward(["glide"], episodes=0)
+    with pytest.raises(ValueError, match="--gamma"):
+        score_under_reward(["glide"], episodes=2, gamma=1.5)
+    with pytest.raises(FileNotFoundError, match="nope.yml"):
+        score_under_reward(["glide"], "sac", "nope.yml", episodes=2)

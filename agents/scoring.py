@@ -40,9 +40,14 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
     hp = load_hyperparams(algo, conf_file)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     reward_kwargs = {k: env_kwargs[k] for k in REWARD_KWARGS if k in env_kwargs}
-    gamma = float(hp.get("gamma", 0.99) if gamma is None else gamma)
+    where = "--gamma" if gamma is not None else f"gamma in {conf_file or f'agents/hyperparams/{algo}.yml'}"
+    raw = hp.get("gamma", 0.99) if gamma is None else gamma
+    try:
+        gamma = float(raw)
+    except (TypeError, ValueError):
+        gamma = float("nan")
     if not (0.0 < gamma <= 1.0):
-        raise ValueError(f"--gamma must lie in (0, 1], got {gamma}")
+        raise ValueError(f"{where} must be a number in (0, 1], got {raw!r}")
     resolved = resolve_policies(policies, model_dir)
     scores = {}
     for name, pol in resolved.items():

@@ -214,6 +214,11 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
     obs = np.zeros((4, 6), np.float32)
     raw, _ = agent.model.predict(obs, deterministic=True)
     assert np.allclose(agent.predict(obs)[0], np.clip(raw, -0.5, 1.8))
+    conf = yaml.safe_load(hyperparams_path("sac").read_text())
+    conf["GullLanding-v0"]["gamma"] = "high"
+    (tmp_path / "bad.yml").write_text(yaml.safe_dump(conf))
+    with pytest.raises(ValueError, match="gamma in .*bad.yml must be a number in \\(0, 1\\], got 'high'"):
+        score_under_reward(["glide"], "sac", tmp_path / "bad.yml", episodes=2)
     with pytest.raises(FileNotFoundError, match="nope.yml"):
         load_hyperparams("ppo", tmp_path / "nope.yml")
     (tmp_path / "other.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n")
@@ -335,8 +340,9 @@ def test_scores_under_a_training_reward_are_the_evaluate_episodes_and_sum_their_
     assert s2["miss_median_m"] == s["miss_median_m"] and s2["discounted_return_mean"] == pytest.approx(s2["return_mean"])
 
 
-def test_scoring_rejects_bad_input_by_name():
+def test_scoring_rejects_bad_input_by_name(tmp_path):
     from agents.scoring import score_under_reward
+    from agents.training import hyperparams_path
 
     with pytest.raises(ValueError, match="init_height_m.*would change the episodes"):
         run_episodes(make_policy("glide"), "randomized", 2, record=False, reward_kwargs={"init_height_m": 0.5})

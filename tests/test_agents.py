@@ -214,11 +214,6 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
     obs = np.zeros((4, 6), np.float32)
     raw, _ = agent.model.predict(obs, deterministic=True)
     assert np.allclose(agent.predict(obs)[0], np.clip(raw, -0.5, 1.8))
-    conf = yaml.safe_load(hyperparams_path("sac").read_text())
-    conf["GullLanding-v0"]["gamma"] = "high"
-    (tmp_path / "bad.yml").write_text(yaml.safe_dump(conf))
-    with pytest.raises(ValueError, match="gamma in .*bad.yml must be a number in \\(0, 1\\], got 'high'"):
-        score_under_reward(["glide"], "sac", tmp_path / "bad.yml", episodes=2)
     with pytest.raises(FileNotFoundError, match="nope.yml"):
         load_hyperparams("ppo", tmp_path / "nope.yml")
     (tmp_path / "other.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n")
@@ -354,5 +349,10 @@ def test_scoring_rejects_bad_input_by_name(tmp_path):
         score_under_reward(["glide"], episodes=0)
     with pytest.raises(ValueError, match="--gamma"):
         score_under_reward(["glide"], episodes=2, gamma=1.5)
+    conf = yaml.safe_load(hyperparams_path("sac").read_text())
+    conf["GullLanding-v0"]["gamma"] = "high"
+    (tmp_path / "bad.yml").write_text(yaml.safe_dump(conf))
+    with pytest.raises(ValueError, match="gamma in .*bad.yml must be a number in \\(0, 1\\], got 'high'"):
+        score_under_reward(["glide"], "sac", tmp_path / "bad.yml", episodes=2)
     with pytest.raises(FileNotFoundError, match="nope.yml"):
         score_under_reward(["glide"], "sac", "nope.yml", episodes=2)

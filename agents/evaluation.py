@@ -23,6 +23,12 @@ FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 
 FULL_FLARE_ALPHA_RAD = 1.0  # "full" flare: alpha above this (drag near its maximum, lift falling)
 
 
+def check_episodes(episodes) -> None:
+    """Raise ValueError naming --episodes unless it is an integer >= 1 (bool is not)."""
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+
+
 def resolve_policies(names, model_dir=None) -> dict:
     from .training import ALGOS, load_agent
 
@@ -132,8 +138,7 @@ def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episode
              force: bool = False, progress: bool = True, figures: bool = True) -> dict:
     from tqdm.auto import tqdm
 
-    if not (isinstance(episodes, int) and episodes >= 1):
-        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    check_episodes(episodes)
     for s in scenarios:
         scenario_kwargs(s)
     out = Path(out_dir)

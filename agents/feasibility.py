@@ -9,10 +9,9 @@ caps the success rate any agent can reach (up to the search missing a solution).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
+from .evaluation import check_episodes
 from .jsonout import write_json
 from .scenarios import SCENARIO_SEEDS, scenario_kwargs
 
@@ -36,8 +35,7 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
     from gull_env.optimal import best_open_loop
 
     kwargs = scenario_kwargs(scenario)
-    if not (isinstance(episodes, int) and episodes >= 1):
-        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    check_episodes(episodes)
     nominal = scenario == "nominal"
     rows = []
     for k in tqdm(range(episodes), desc=f"open-loop bound ({scenario})", unit="episode", disable=not progress):
@@ -55,5 +53,4 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
             "episodes": rows}
 
 
-def write_bound(result: dict, out: str | Path, force: bool = False) -> Path:
-    return write_json(result, out, force)
+write_bound = write_json

@@ -13,11 +13,9 @@ those of `gull evaluate` in the same scenario.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from .evaluation import REWARD_KWARGS, resolve_policies, run_episodes
+from .evaluation import REWARD_KWARGS, check_episodes, resolve_policies, run_episodes
 from .jsonout import write_json
 from .scenarios import SCENARIO_SEEDS, scenario_kwargs
 
@@ -34,13 +32,13 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
 
     from .training import load_hyperparams
 
-    if not (isinstance(episodes, int) and not isinstance(episodes, bool) and episodes >= 1):
-        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+    check_episodes(episodes)
     scenario_kwargs(scenario)
     hp = load_hyperparams(algo, conf_file)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     reward_kwargs = {k: env_kwargs[k] for k in REWARD_KWARGS if k in env_kwargs}
-    where = "--gamma" if gamma is not None else f"gamma in {conf_file or f'agents/hyperparams/{algo}.yml'}"
+    source = str(conf_file) if conf_file is not None else f"agents/hyperparams/{algo}.yml"
+    where = "--gamma" if gamma is not None else f"gamma in {source}"
     raw = hp.get("gamma", 0.99) if gamma is None else gamma
     try:
         gamma = float(raw)
@@ -60,7 +58,7 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
             "miss_median_m": float(np.median(run["miss_distance_m"])),
             "speed_median_mps": float(np.median(run["speed_mps"])),
         }
-    return {"reward_of": algo, "hyperparams_file": str(conf_file) if conf_file is not None else f"agents/hyperparams/{algo}.yml",
+    return {"reward_of": algo, "hyperparams_file": source,
             "reward_kwargs": reward_kwargs, "gamma": gamma, "scenario": scenario,
             "first_seed": SCENARIO_SEEDS[scenario], "n_episodes": episodes, "scores": scores}
 
@@ -83,5 +81,4 @@ def scores_table(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_scores(result: dict, out, force: bool = False) -> Path:
-    return write_json(result, out, force)
+write_scores = write_json

@@ -8,6 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gull_env.core.checks import check_positive_int, refuse_overwrite
+from gull_env.envs.layout import OBS_ALPHA, OBS_DX, OBS_DZ
+
 from .policies import HAND_POLICIES, make_policy
 from .scenarios import SCENARIO_SEEDS, SCENARIOS, scenario_kwargs
 
@@ -23,14 +26,19 @@ FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 
 FULL_FLARE_ALPHA_RAD = 1.0  # "full" flare: alpha above this (drag near its maximum, lift falling)
 
 
-def check_episodes(episodes) -> None:
-    """Raise ValueError naming --episodes unless it is an integer >= 1 (bool is not)."""
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"--episodes must be an integer >= 1, got {episodes!r}")
+def check_episodes(episodes) -> int:
+    """``episodes`` as an int >= 1; ValueError naming --episodes."""
+    return check_positive_int("--episodes", episodes)
+
+
+def _trace_point(obs, xb: float, zb: float) -> tuple[float, float, float]:
+    """(alpha [rad], x' [m], z [m]) of one raw observation, with the buoy top at (xb, zb)."""
+    return float(obs[OBS_ALPHA]), float(obs[OBS_DX] + xb), float(obs[OBS_DZ] + zb)
 
 
 def resolve_policies(names, model_dir=None) -> dict:
-    from .training import ALGOS, load_agent
+    from .hyperparams import ALGOS
+    from .loading import load_agent
 
     out = {}
     for name in names:
@@ -52,8 +60,8 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
     of the scenario's, so the episodes stay those of ``gull evaluate``. The run's
     ``return`` / ``discounted_return`` (per frame ``gamma``) / ``reward_terms`` are per episode.
     """
-    from gull_env.landing import OUTCOMES
-    from gull_env.vector_env import GullLandingVectorEnv
+    from gull_env.envs.layout import OUTCOMES
+    from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
     kwargs = scenario_kwargs(scenario)
     extra = set(reward_kwargs or {}) - set(REWARD_KWARGS)
@@ -70,7 +78,7 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
     td = {k: np.full(n, np.nan) for k in ("miss_distance_m", "speed_mps", "time_s")}
     success = np.zeros(n, bool)
     xb, zb = venv.config.buoy_m
-    traces = [[(0.0, float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb))] for i in range(n)] if record else None
+    traces = [[(0.0, *_trace_point(obs[i], xb, zb))] for i in range(n)] if record else None
     state, start = None, np.ones(n, bool)
     ret, ret_disc, discount, terms = np.zeros(n), np.zeros(n), 1.0, {}
     for _ in range(venv.config.max_frames + 1):
@@ -87,7 +95,7 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
         ended = live & (term | trunc)
         if record:
             for i in np.flatnonzero(live):
-                traces[i].append((float(info["t_s"][i]), float(obs[i, 4]), float(obs[i, 0] + xb), float(obs[i, 1] + zb)))
+                traces[i].append((float(info["t_s"][i]), *_trace_point(obs[i], xb, zb)))
         for i in np.flatnonzero(ended):
             outcome[i] = info["outcome"][i]
             for k in td:
@@ -142,9 +150,7 @@ def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episode
     for s in scenarios:
         scenario_kwargs(s)
     out = Path(out_dir)
-    clash = [f for f in OUTPUT_FILES if (out / f).exists()]
-    if clash and not force:
-        raise FileExistsError(f"--out {out}: would overwrite {', '.join(clash)}; pass --force to replace them")
+    refuse_overwrite([out / f for f in OUTPUT_FILES], force, where=f"--out {out}")
     resolved = resolve_policies(policies, model_dir)
     out.mkdir(parents=True, exist_ok=True)
     results: dict = {}

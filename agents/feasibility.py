@@ -22,7 +22,8 @@ def _wind_offset_mps(kwargs: dict, seed: int) -> float:
     """The episode's steady w_x' [m/s] (negative: headwind), drawn as the env draws it."""
     from gymnasium.utils import seeding
 
-    from gull_env.landing import LandingConfig, initial_state
+    from gull_env.envs.batch import initial_state
+    from gull_env.envs.config import LandingConfig
 
     _, _, offset, _ = initial_state(LandingConfig.from_kwargs(**kwargs), seeding.np_random(seed)[0], None)
     return float(offset[0])
@@ -32,7 +33,7 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
     """Best open-loop landing of each of the first ``episodes`` episodes of ``scenario``."""
     from tqdm.auto import tqdm
 
-    from gull_env.optimal import best_open_loop
+    from gull_env.control.open_loop import best_open_loop
 
     kwargs = scenario_kwargs(scenario)
     check_episodes(episodes)

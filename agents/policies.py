@@ -6,19 +6,21 @@ Observations are GullLanding-v0's: (x'-x'_b, z-z_b, v_x', v_z, alpha, time left)
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
+from gull_env.core.constants import ALPHA_STALL_RAD, EPISODE_TIME_LIMIT_S, FRAME_DT_S
+from gull_env.envs.layout import OBS_DX, OBS_DZ, OBS_NAMES, OBS_TIME_LEFT, OBS_VX, OBS_VZ
+
 __all__ = ["SeagullReplayPolicy", "GlidePolicy", "FlarePolicy", "make_policy", "HAND_POLICIES"]
 
-FRAME_S = 1 / 59.94
+FRAME_S = FRAME_DT_S
 
 
 class _Policy:
     """Base: batch handling of SB3's predict(observation, state, episode_start, deterministic)."""
 
-    def __init__(self, time_limit_s: float = 3.0):
+    def __init__(self, time_limit_s: float = EPISODE_TIME_LIMIT_S):
         self.time_limit_s = float(time_limit_s)
 
     def alpha(self, obs: np.ndarray) -> np.ndarray:  # obs (N, 6) -> alpha (N,)
@@ -28,8 +30,8 @@ class _Policy:
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         batch = obs.reshape(1, -1) if single else obs
-        if batch.shape[-1] != 6:
-            raise ValueError(f"observation must have 6 entries (GullLanding-v0), got shape {obs.shape}")
+        if batch.shape[-1] != len(OBS_NAMES):
+            raise ValueError(f"observation must have {len(OBS_NAMES)} entries (GullLanding-v0), got shape {obs.shape}")
         act = self.alpha(batch).astype(np.float32).reshape(-1, 1)
         return (act[0] if single else act), state
 
@@ -42,7 +44,7 @@ class SeagullReplayPolicy(_Policy):
     plain hold (see tests/test_env.py). Any flight from `load_flight` works.
     """
 
-    def __init__(self, flight=None, time_limit_s: float = 3.0, frame_s: float = FRAME_S):
+    def __init__(self, flight=None, time_limit_s: float = EPISODE_TIME_LIMIT_S, frame_s: float = FRAME_S):
         super().__init__(time_limit_s)
         if flight is None:
             from gull_env import load_reference_flight
@@ -52,14 +54,14 @@ class SeagullReplayPolicy(_Policy):
         self.frame_s = float(frame_s)
 
     def alpha(self, obs):
-        t = self.time_limit_s - obs[:, 5]
+        t = self.time_limit_s - obs[:, OBS_TIME_LEFT]
         return np.asarray(self.flight.alpha_at(self.flight.t[0] + t + 0.5 * self.frame_s), dtype=np.float64).reshape(-1)
 
 
 class GlidePolicy(_Policy):
     """Constant alpha (default pi/8, the stall angle of the paper model)."""
 
-    def __init__(self, alpha_rad: float = math.pi / 8, time_limit_s: float = 3.0):
+    def __init__(self, alpha_rad: float = ALPHA_STALL_RAD, time_limit_s: float = EPISODE_TIME_LIMIT_S):
         super().__init__(time_limit_s)
         self.alpha_rad = float(alpha_rad)
 
@@ -76,16 +78,16 @@ class FlarePolicy(_Policy):
     """
 
     def __init__(self, glide_rad: float = 0.33, gain: float = 1.5, aim_above_m: float = 0.25,
-                 trigger_m: float = 1.3, flare_rad: float = 1.4, time_limit_s: float = 3.0):
+                 trigger_m: float = 1.3, flare_rad: float = 1.4, time_limit_s: float = EPISODE_TIME_LIMIT_S):
         super().__init__(time_limit_s)
         self.glide_rad, self.gain, self.aim_above_m = glide_rad, gain, aim_above_m
         self.trigger_m, self.flare_rad = trigger_m, flare_rad
 
     def alpha(self, obs):
-        dx, dz, vx, vz = obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3]
+        dx, dz, vx, vz = obs[:, OBS_DX], obs[:, OBS_DZ], obs[:, OBS_VX], obs[:, OBS_VZ]
         path = np.arctan2(vz, vx)
         wanted = np.arctan2(-(dz - self.aim_above_m), np.maximum(-dx, 1e-3))
-        glide = np.clip(self.glide_rad + self.gain * (wanted - path), 0.0, math.pi / 8)
+        glide = np.clip(self.glide_rad + self.gain * (wanted - path), 0.0, ALPHA_STALL_RAD)
         return np.where(-dx < self.trigger_m, self.flare_rad, glide)
 
 

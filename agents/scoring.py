@@ -28,9 +28,9 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
 
     ``gamma``: the discount per frame (default: the file's ``gamma``, else 0.99, SB3's default).
     """
-    from gull_env.landing import REWARD_TERMS
+    from gull_env.envs.layout import REWARD_TERMS
 
-    from .training import load_hyperparams
+    from .hyperparams import load_hyperparams
 
     check_episodes(episodes)
     scenario_kwargs(scenario)
@@ -65,7 +65,7 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
 
 def scores_table(result: dict) -> str:
     """A Markdown table of :func:`score_under_reward`'s result, best discounted return first."""
-    from gull_env.landing import REWARD_TERMS
+    from gull_env.envs.layout import REWARD_TERMS
 
     rows = sorted(result["scores"].items(), key=lambda kv: -kv[1]["discounted_return_mean"])
     head = ["policy", f"discounted return (γ = {result['gamma']:g})", "return", *REWARD_TERMS,

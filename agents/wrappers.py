@@ -15,27 +15,34 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from gull_env.envs.layout import OBS_NAMES, OBS_TIME_LEFT, OBS_VX, OBS_VZ
+
 __all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2",
            "scale_observation", "ground_acceleration", "with_acceleration", "agent_features", "wrapper_specs",
-           "chain_flags", "RESCALE", "ACCELERATION", "SCALED"]
+           "chain_flags", "RESCALE", "ACCELERATION", "SCALED", "ACCELERATION_NAMES"]
 
 #: the wrapper names the agents' code understands (rl-zoo3 ``env_wrapper`` entries)
 RESCALE = "gymnasium.wrappers.RescaleAction"
 ACCELERATION = "agents.wrappers.AccelerationObservation"
 SCALED = "agents.wrappers.ScaledObservation"
 
-#: typical magnitudes of (x'-x'_b [m], z-z_b [m], v_x' [m/s], v_z [m/s], alpha [rad], time left [s])
-OBS_SCALE = np.array([5.0, 1.0, 5.0, 2.0, 1.0, 3.0], dtype=np.float32)
+#: typical magnitude of each observation, by name
+_TYPICAL = {"dx_buoy_m": 5.0, "dz_buoy_m": 1.0, "vx_mps": 5.0, "vz_mps": 2.0, "alpha_rad": 1.0, "time_left_s": 3.0}
+OBS_SCALE = np.array([_TYPICAL[name] for name in OBS_NAMES], dtype=np.float32)
+#: what AccelerationObservation appends: the ground acceleration over the last frame
+ACCELERATION_NAMES = ("ax_mps2", "az_mps2")
 #: typical magnitude of the ground acceleration (a_x', a_z) [m/s^2]
 ACCEL_SCALE_MPS2 = np.array([10.0, 10.0], dtype=np.float32)
+_N_OBS, _N_WITH_ACCEL = len(OBS_NAMES), len(OBS_NAMES) + len(ACCELERATION_NAMES)
 
 
 def _scale_for(n: int) -> np.ndarray:
-    if n == 6:
+    if n == _N_OBS:
         return OBS_SCALE
-    if n == 8:
+    if n == _N_WITH_ACCEL:
         return np.concatenate([OBS_SCALE, ACCEL_SCALE_MPS2])
-    raise ValueError(f"observation must have 6 (GullLanding-v0) or 8 (with acceleration) entries, got {n}")
+    raise ValueError(f"observation must have {_N_OBS} (GullLanding-v0) or {_N_WITH_ACCEL} (with acceleration) "
+                     f"entries, got {n}")
 
 
 def scale_observation(obs: np.ndarray) -> np.ndarray:
@@ -52,9 +59,11 @@ def ground_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
     """
     obs = np.asarray(obs, dtype=np.float64)
     prev = np.asarray(prev_obs, dtype=np.float64)
-    dt = prev[..., 5:6] - obs[..., 5:6]  # [s]
+    t_left = slice(OBS_TIME_LEFT, OBS_TIME_LEFT + 1)
+    velocity = [OBS_VX, OBS_VZ]
+    dt = prev[..., t_left] - obs[..., t_left]  # [s]
     ok = dt > 1e-6
-    return np.where(ok, (obs[..., 2:4] - prev[..., 2:4]) / np.where(ok, dt, 1.0), 0.0)
+    return np.where(ok, (obs[..., velocity] - prev[..., velocity]) / np.where(ok, dt, 1.0), 0.0)
 
 
 def with_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
@@ -112,8 +121,8 @@ class AccelerationObservation(gym.Wrapper):
     def __init__(self, env: gym.Env):
         super().__init__(env)
         space = env.observation_space
-        if space.shape != (6,):
-            raise ValueError(f"AccelerationObservation wraps GullLanding-v0's (6,) observation, got {space.shape}")
+        if space.shape != (_N_OBS,):
+            raise ValueError(f"AccelerationObservation wraps GullLanding-v0's ({_N_OBS},) observation, got {space.shape}")
         cfg = env.unwrapped.config
         a_max = 2.0 * (cfg.v_max_mps + 1.0) / cfg.frame_dt_s  # [m/s^2]
         low = np.concatenate([space.low, [-a_max, -a_max]]).astype(np.float32)

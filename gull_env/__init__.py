@@ -1,15 +1,24 @@
 """gull-landing: the landing of a seagull (Eisaki et al.) as research software.
 
-The physics core (params, coefficients, physics) is shared by the simulation,
-the sweep and the environments. Importing this package never imports torch or
-stable-baselines3.
+Layers, each importing only the ones above it in this list:
+
+* :mod:`gull_env.core`: parameters, coefficients, the one RK4 physics core, flights;
+* :mod:`gull_env.paper`: the paper's sweep, fit, figures and the reference-flight generator;
+* :mod:`gull_env.envs`: the GullLanding environments (config, kernel, wind, single and vector env);
+* :mod:`gull_env.field`: the field pipeline (DLT, smoothing, Eqs. 1-3, track files);
+* :mod:`gull_env.control`: open-loop optimisation of alpha programs in the env;
+* :mod:`gull_env.cli`: the ``gull`` command, which imports the ``agents`` package lazily.
+
+Importing this package registers ``GullLanding-v0`` with Gymnasium and never imports
+torch, stable-baselines3, matplotlib or pygame.
 """
 
-from .coefficients import FlatPlateCoefficients, PaperCoefficients, make_coefficients
-from .flight import Flight, load_flight, load_reference_flight, save_flight
-from .params import TABLE1_V0_MPS, GullParams
-from .physics import Trajectory, simulate
-from .sweep import SweepResult, sweep
+from .core.coefficients import FlatPlateCoefficients, PaperCoefficients, make_coefficients
+from .core.flight import Flight, load_flight, load_reference_flight, save_flight
+from .core.params import TABLE1_V0_MPS, GullParams
+from .core.physics import Trajectory, simulate
+from . import sweep as _sweep_module  # noqa: F401,I001  (the old module path; loaded first so the name below wins)
+from .paper.sweep import SweepResult, sweep
 
 __version__ = "0.1.0"
 
@@ -19,16 +28,18 @@ __all__ = [
     "sweep", "SweepResult", "__version__",
 ]
 
+ENV_ID = "GullLanding-v0"
+
 
 def _register() -> None:
     """Register GullLanding-v0 with Gymnasium (idempotent; runs on import)."""
     from gymnasium.envs.registration import register, registry
 
-    if "GullLanding-v0" not in registry:
+    if ENV_ID not in registry:
         register(
-            id="GullLanding-v0",
-            entry_point="gull_env.env:GullLandingEnv",
-            vector_entry_point="gull_env.vector_env:GullLandingVectorEnv",
+            id=ENV_ID,
+            entry_point="gull_env.envs.landing_env:GullLandingEnv",
+            vector_entry_point="gull_env.envs.landing_vector_env:GullLandingVectorEnv",
         )
 
 

@@ -10,7 +10,7 @@ __all__ = ["main"]
 
 
 def _cmd_reproduce(args) -> int:
-    from .reproduce import format_summary, reproduce
+    from .paper.reproduce import format_summary, reproduce
 
     summary = reproduce(
         args.out, args.flight, v0=None if args.v0 is None else tuple(args.v0),
@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_evaluate)
 
-    from .kinematics_cli import add_track_parser  # `gull track` (field pipeline)
+    from .field.cli import add_track_parser  # `gull track` (field pipeline)
 
     add_track_parser(sub)
     return parser

@@ -6,7 +6,7 @@ Usage: python scripts/bench_env.py [--repeats 5] [--json out.json]
 import argparse
 import json
 
-from gull_env.bench import bench_env
+from benchlib import bench_env
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=5)

@@ -6,7 +6,7 @@ Usage: python scripts/bench_sac_threads.py [--threads 1 2] [--repeats 5] [--grad
 import argparse
 import json
 
-from agents.bench import sac_update_ms
+from benchlib_agents import sac_update_ms
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--threads", type=int, nargs="+", default=[1, 2])

@@ -6,7 +6,7 @@ Usage: python scripts/bench_sweep.py [--repeats 7] [--ivp-every 1] [--json out.j
 import argparse
 import json
 
-from gull_env.bench import bench_sweep
+from benchlib import bench_sweep
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=7)

@@ -6,8 +6,8 @@ Usage: python scripts/make_reference_flight.py [--out PATH] [--force]
 
 import argparse
 
-from gull_env.flight import REFERENCE_FLIGHT_PATH, save_flight
-from gull_env.reconstruction import reconstruct_reference_flight
+from gull_env.core.flight import REFERENCE_FLIGHT_PATH, save_flight
+from gull_env.paper.reference_flight import reconstruct_reference_flight
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", default=str(REFERENCE_FLIGHT_PATH))

@@ -6,7 +6,7 @@ Usage: python scripts/min_touchdown_speed.py [--knots 8] [--maxiter 200]
 import argparse
 import json
 
-from gull_env.optimal import min_touchdown_speed
+from gull_env.control.open_loop import min_touchdown_speed
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--knots", type=int, default=8)

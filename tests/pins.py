@@ -81,7 +81,7 @@ def model_actions(algo: str, n_obs: int = 64, seed: int = 0) -> str:
     try:
         from agents.loading import load_agent
     except ImportError:  # before the split of agents.training
-        from agents.training import load_agent
+        from agents.loading import load_agent
 
     rng = np.random.default_rng(seed)
     obs = np.column_stack([

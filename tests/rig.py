@@ -20,7 +20,7 @@ from functools import lru_cache
 import numpy as np
 
 from gull_env import PaperCoefficients, load_reference_flight, simulate
-from gull_env.kinematics import checkerboard_corners, dlt_project, matrix_to_dlt
+from gull_env.field import checkerboard_corners, dlt_project, matrix_to_dlt
 
 WIDTH_PX, HEIGHT_PX = 1920, 1080
 FOCAL_PX = 1900.0

@@ -11,7 +11,7 @@ from agents import SCENARIOS, FlarePolicy, GlidePolicy, SeagullReplayPolicy, mak
 from agents.evaluation import METRICS, evaluate, run_episodes
 from gull_env import Flight, GullParams, PaperCoefficients, load_reference_flight, save_flight, simulate
 from gull_env.cli import main
-from gull_env.vector_env import GullLandingVectorEnv
+from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
 FRAME = 1 / 59.94
 
@@ -67,7 +67,8 @@ def test_hand_policies_follow_the_predict_signature():
 
 
 def test_ppo_training_smoke_run_saves_a_loadable_model(tmp_path):
-    from agents.training import load_agent, train
+    from agents.loading import load_agent
+    from agents.training import train
 
     path = train("ppo", seed=0, timesteps=2048, out=tmp_path / "ppo_GullLanding-v0.zip", progress=False)
     meta = json.loads(path.with_suffix(".json").read_text())
@@ -81,7 +82,7 @@ def test_ppo_training_smoke_run_saves_a_loadable_model(tmp_path):
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_committed_agents_land_in_the_randomized_scenario(algo):
-    from agents.training import load_agent
+    from agents.loading import load_agent
 
     run = run_episodes(load_agent(algo), "randomized", 20, record=False)
     assert np.mean(run["success"]) >= 0.9
@@ -153,7 +154,9 @@ def test_acceleration_observation_measures_free_fall_and_starts_at_zero():
 
 def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp_path):
     """The acceleration the policy rebuilds from its state equals the training wrapper's."""
-    from agents.training import load_agent, make_agent_env, train
+    from agents.agent_env import make_agent_env
+    from agents.loading import load_agent
+    from agents.training import train
 
     chain = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
              "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
@@ -185,7 +188,7 @@ def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp
 
 
 def test_env_wrapper_names_are_checked():
-    from agents.training import wrapper_chain
+    from agents.agent_env import wrapper_chain
 
     assert [c.__name__ for c, _ in wrapper_chain(["agents.wrappers.ScaledObservation"])] == ["ScaledObservation"]
     with pytest.raises(ValueError, match="cannot import 'agents.wrappers.Nope'"):
@@ -195,7 +198,9 @@ def test_env_wrapper_names_are_checked():
 
 
 def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
-    from agents.training import load_agent, load_hyperparams, train
+    from agents.hyperparams import load_hyperparams
+    from agents.loading import load_agent
+    from agents.training import train
 
     conf = tmp_path / "ppo.yml"
     conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
@@ -224,7 +229,8 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
 def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named(tmp_path):
     from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-    from agents.training import _algo_kwargs, train
+    from agents.hyperparams import algo_kwargs as _algo_kwargs
+    from agents.training import train
 
     kw = _algo_kwargs({"policy": "MlpPolicy", "noise_type": "ornstein-uhlenbeck", "noise_std": 0.3}, "sac", 1)
     assert "noise_type" not in kw and "noise_std" not in kw
@@ -257,7 +263,8 @@ def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named
 def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
     import torch
 
-    from agents.training import load_agent, train
+    from agents.loading import load_agent
+    from agents.training import train
     from gull_env.cli import main
 
     conf = tmp_path / "ppo.yml"
@@ -291,7 +298,7 @@ def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
 def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
     import torch
 
-    from agents.bench import sac_update_ms
+    from benchlib_agents import sac_update_ms
 
     before = torch.get_num_threads()
     r = sac_update_ms((1, before), repeats=2, gradient_steps=3)
@@ -308,10 +315,10 @@ def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
 def test_scores_under_a_training_reward_are_the_evaluate_episodes_and_sum_their_terms(tmp_path):
     from agents.evaluation import summarise
     from agents.scoring import score_under_reward, scores_table
-    from gull_env.landing import REWARD_TERMS
+    from gull_env.envs.layout import REWARD_TERMS
 
     r = score_under_reward(["flare", "glide"], "sac", episodes=5)
-    from agents.training import hyperparams_path
+    from agents.hyperparams import hyperparams_path
 
     w = yaml.safe_load(hyperparams_path("sac").read_text())["GullLanding-v0"]["env_kwargs"]["reward_weights"]
     for name in ("flare", "glide"):
@@ -337,7 +344,7 @@ def test_scores_under_a_training_reward_are_the_evaluate_episodes_and_sum_their_
 
 def test_scoring_rejects_bad_input_by_name(tmp_path):
     from agents.scoring import score_under_reward
-    from agents.training import hyperparams_path
+    from agents.hyperparams import hyperparams_path
 
     with pytest.raises(ValueError, match="init_height_m.*would change the episodes"):
         run_episodes(make_policy("glide"), "randomized", 2, record=False, reward_kwargs={"init_height_m": 0.5})

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 from stable_baselines3.common.env_util import make_vec_env
 
-from agents.batched import BatchedAgentVecEnv, batchable
+from agents.sb3_vec_env import BatchedAgentVecEnv, batchable
 from agents.scenarios import SCENARIOS
-from agents.training import make_agent_env
+from agents.agent_env import make_agent_env
 
 
 @pytest.mark.parametrize("wrappers", [None, [{"gymnasium.wrappers.RescaleAction": {"min_action": -1, "max_action": 1}},
@@ -36,7 +36,8 @@ def test_batched_vec_env_gives_the_dummy_vec_env_episodes(wrappers):
 
 
 def test_batched_and_dummy_training_give_the_same_model(tmp_path):
-    from agents.training import load_agent, train
+    from agents.loading import load_agent
+    from agents.training import train
 
     pa = train("ppo", seed=3, timesteps=1024, out=tmp_path / "a.zip", progress=False, vec_env="batched")
     pb = train("ppo", seed=3, timesteps=1024, out=tmp_path / "b.zip", progress=False, vec_env="dummy")

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import gull_env
 from gull_env import PaperCoefficients, load_reference_flight, simulate
-from gull_env.landing import OUTCOMES, REWARD_TERMS, TOUCHDOWN_FIELDS
+from gull_env.envs.layout import OUTCOMES, REWARD_TERMS, TOUCHDOWN_FIELDS
 
 FRAME = 1 / 59.94
 RANDOM = dict(init_speed_frac=0.1, init_height_m=0.2, init_path_angle_rad=math.radians(3), wind_random_mps=1.5,
@@ -324,7 +324,7 @@ def test_rgb_render_and_record_video(tmp_path):
 
 
 def test_outcome_names_are_documented():
-    doc = gull_env.env.GullLandingEnv.__doc__
+    doc = gull_env.envs.GullLandingEnv.__doc__
     for name in OUTCOMES:
         assert f"`{name}`" in doc
     for name in REWARD_TERMS:

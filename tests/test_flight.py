@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gull_env import load_flight, load_reference_flight, save_flight
-from gull_env.flight import REFERENCE_FLIGHT_PATH
+from gull_env.core.flight import REFERENCE_FLIGHT_PATH
 
 GOOD = """# my flight
 t,x,z,theta,phi,alpha

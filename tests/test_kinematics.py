@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from rig import FPS, NOISE_PX, look_at, make_rig
 
-from gull_env.coefficients import wrap_angle
-from gull_env.kinematics import (
+from gull_env.core.coefficients import wrap_angle
+from gull_env.field import (
     FLAT_BOARD, PAPER_SQUARE_M, VERTICAL_BOARD, calibrate_checkerboard, checkerboard_corners, dlt_calibrate,
     dlt_project, flight_angles, flip_dlt_y, matrix_to_dlt, reconstruct_flight, smooth, to_vertical_plane,
     triangulate, wrap_to_pi,

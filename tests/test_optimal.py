@@ -4,8 +4,8 @@ import pytest
 from agents import GlidePolicy
 from agents.evaluation import run_episodes
 from agents.scenarios import SCENARIO_SEEDS, scenario_kwargs
-from gull_env.optimal import alpha_program, best_open_loop, run_programs
-from gull_env.vector_env import GullLandingVectorEnv
+from gull_env.control.open_loop import alpha_program, best_open_loop, run_programs
+from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
 
 def test_alpha_program_interpolates_and_holds():
@@ -43,7 +43,7 @@ def test_open_loop_bound_summarises_episodes_and_keeps_user_files(tmp_path):
     assert 0.0 <= r["success_rate"] <= r["landed_rate"] <= 1.0  # success implies landed
     venv = GullLandingVectorEnv(num_envs=2, **scenario_kwargs("windy"))
     venv.reset(seed=SCENARIO_SEEDS["windy"])  # the offsets the evaluation episodes fly in
-    assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(venv._offset[:, 0].tolist(), abs=1e-12)
+    assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(venv._batch.offset[:, 0].tolist(), abs=1e-12)
     path = write_bound(r, tmp_path / "b.json")
     with pytest.raises(FileExistsError, match="--force"):
         write_bound(r, path)

@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from gull_env import GullParams, PaperCoefficients, simulate
-from gull_env.physics import accel
+from gull_env.core.physics import accel
 
 P = GullParams()
 

@@ -5,7 +5,7 @@ import sys
 import pytest
 
 from gull_env.cli import main
-from gull_env.reproduce import OUTPUT_FILES
+from gull_env.paper.reproduce import OUTPUT_FILES
 
 
 def test_import_stays_light():
@@ -36,7 +36,7 @@ def test_gull_reproduce_end_to_end(tmp_path, capsys):
 
 def test_reproduce_on_a_user_flight(tmp_path):
     from gull_env import load_reference_flight, save_flight
-    from gull_env.flight import Flight
+    from gull_env.core.flight import Flight
 
     ref = load_reference_flight()
     mine = Flight(t=ref.t, x=ref.x, z=ref.z, theta=ref.theta, phi=ref.phi, alpha=ref.alpha, comments=("user test",))

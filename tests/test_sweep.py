@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from gull_env import PaperCoefficients, load_reference_flight, simulate, sweep
-from gull_env.sweep import classify, nearest_x_cost
+from gull_env.paper.sweep import classify, nearest_x_cost
 
 
 def brute_cost(xm, zm, xd, zd):

@@ -9,9 +9,9 @@ from rig import FPS, N_FRAMES, NOISE_PX, STEPS_PER_FRAME, make_rig
 
 from gull_env import PaperCoefficients, load_flight, simulate, sweep
 from gull_env.cli import main
-from gull_env.kinematics import dlt_calibrate, flip_dlt_y
-from gull_env.kinematics_cli import parse_points
-from gull_env.tracking_io import write_dlt_coefficients, write_dltdv_xypts, write_umatracker
+from gull_env.field import dlt_calibrate, flip_dlt_y
+from gull_env.field.cli import parse_points
+from gull_env.field.track_files import write_dlt_coefficients, write_dltdv_xypts, write_umatracker
 
 ORDER = (2, 0, 1)  # the files hold the points as (trail, root, lead): --points 1,2,0
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from gull_env.kinematics import dlt_project
-from gull_env.tracking_io import (
+from gull_env.field import dlt_project
+from gull_env.field.track_files import (
     check_same_frames, flip_y, read_dlt_coefficients, read_dltdv_xypts, read_umatracker, write_dlt_coefficients,
     write_dltdv_xypts, write_umatracker,
 )

@@ -4,7 +4,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import gull_env  # noqa: F401
-from gull_env.vector_env import GullLandingVectorEnv
+from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
 KW = dict(init_speed_frac=0.1, init_height_m=0.2, init_path_angle_rad=0.05, wind_random_mps=1.5,
           turbulence="light", obs_noise_std=0.01, gust_mps=-1.0)

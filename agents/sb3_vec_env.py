@@ -48,9 +48,9 @@ class BatchedAgentVecEnv(VecEnv):
     """``n_envs`` GullLanding-v0 episodes as an SB3 VecEnv; the wrappers applied as batch transforms."""
 
     def __init__(self, n_envs: int, env_kwargs: dict | None = None, wrappers=None):
-        from gull_env.vector_env import GullLandingVectorEnv
+        from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
-        from .training import DEFAULT_WRAPPERS, make_agent_env
+        from .agent_env import DEFAULT_WRAPPERS, make_agent_env
 
         wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
         if not batchable(wrappers):

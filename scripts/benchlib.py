@@ -10,11 +10,11 @@ import time
 
 import numpy as np
 
-from .coefficients import PaperCoefficients
-from .flight import load_reference_flight
-from .params import TABLE1_V0_MPS, GullParams
-from .physics import accel, simulate
-from .sweep import paper_grid, sweep
+from gull_env.core.coefficients import PaperCoefficients
+from gull_env.core.flight import load_reference_flight
+from gull_env.core.params import TABLE1_V0_MPS, GullParams
+from gull_env.core.physics import accel, simulate
+from gull_env.paper.sweep import paper_grid, sweep
 
 
 def _ivp_rhs(flight, model: PaperCoefficients, params: GullParams):
@@ -112,8 +112,8 @@ def substep_convergence(substeps: int, reference_dt: float = 0.00015, seconds: f
     (ditching/landing disabled by moving the buoy far away and the water down).
     """
     import gull_env  # noqa: F401  (registers the env)
-    from .env import GullLandingEnv
-    from .flight import load_reference_flight
+    from gull_env.envs.landing_env import GullLandingEnv
+    from gull_env.core.flight import load_reference_flight
 
     flight = load_reference_flight()
     frame = 1 / 59.94

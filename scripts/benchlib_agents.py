@@ -23,11 +23,13 @@ def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int
     import stable_baselines3 as sb3
     import torch
 
-    from .batched import BatchedAgentVecEnv
-    from .training import DEFAULT_WRAPPERS, _algo_kwargs, _check_positive_int, load_hyperparams
+    from agents.agent_env import DEFAULT_WRAPPERS
+    from agents.hyperparams import algo_kwargs, load_hyperparams
+    from agents.sb3_vec_env import BatchedAgentVecEnv
+    from gull_env.core.checks import check_positive_int
 
     for name, v in (("repeats", repeats), ("gradient_steps", gradient_steps)):
-        _check_positive_int(name, v)
+        check_positive_int(name, v)
     counts = list(dict.fromkeys(int(c) for c in thread_counts))  # each count once, in the given order
     if not counts or min(counts) < 1:
         raise ValueError(f"thread_counts must be positive integers, got {thread_counts!r}")
@@ -35,7 +37,7 @@ def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int
     default = torch.get_num_threads()
     venv = BatchedAgentVecEnv(int(hp.get("n_envs", 1)), dict(hp.get("env_kwargs") or {}), hp.get("env_wrapper", DEFAULT_WRAPPERS))
     venv.seed(0)
-    model = sb3.SAC(hp["policy"], venv, seed=0, device="cpu", **_algo_kwargs(hp, "sac", 1))
+    model = sb3.SAC(hp["policy"], venv, seed=0, device="cpu", **algo_kwargs(hp, "sac", 1))
     times = {c: [] for c in counts}
     try:
         model.learn(total_timesteps=int(model.learning_starts) + 1)  # fill the buffer, one update

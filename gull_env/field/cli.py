@@ -13,9 +13,10 @@ refused if it exists, unless ``--force``.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
+
+from ..core.checks import refuse_overwrite
 
 __all__ = ["add_track_parser", "parse_points"]
 
@@ -42,7 +43,7 @@ def _positive(name: str, value: float) -> float:
 
 def _load_tracks(args):
     """(uvs (2, N, P, 2) pixels with the bottom-left origin, frames (N,), description, the Track2D read)."""
-    from .tracking_io import check_same_frames, read_dltdv_xypts, read_umatracker
+    from .track_files import check_same_frames, read_dltdv_xypts, read_umatracker
 
     height = _positive("--image-height", args.image_height)
     if args.xypts is not None:
@@ -69,13 +70,13 @@ def _summary(name: str, residual: np.ndarray) -> str:
 
 
 def _cmd_track(args) -> int:
-    from .flight import save_flight
-    from .kinematics import flip_dlt_y, reconstruct_flight, triangulate
-    from .tracking_io import read_dlt_coefficients
+    from ..core.flight import save_flight
+    from .dlt import flip_dlt_y, triangulate
+    from .tracks_to_flight import reconstruct_flight
+    from .track_files import read_dlt_coefficients
 
     fps = _positive("--fps", args.fps)
-    if Path(args.out).exists() and not args.force:
-        raise FileExistsError(f"--out {args.out}: exists; pass --force to replace it")
+    refuse_overwrite(args.out, args.force)
     points = parse_points(args.points)
     if args.max_gap < 0:
         raise ValueError(f"--max-gap must be >= 0 frames, got {args.max_gap}")

@@ -1,0 +1,58 @@
+"""The learning-curve callback of `gull train --eval-every` (SB3 is imported when it is built)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+__all__ = ["LearningCurveCallback"]
+
+
+def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
+    """An SB3 callback writing the landing metrics every ``every`` timesteps to ``path`` (CSV).
+
+    The class is defined here so that importing this module does not import SB3.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _LearningCurve(BaseCallback):
+        """Every ``every`` timesteps, the landing metrics of the current model (deterministic)."""
+
+        def __init__(self, make_policy, path: Path, every: int, episodes: int, scenario: str):
+            super().__init__()
+            self.make_policy, self.path, self.every = make_policy, Path(path), every
+            self.episodes, self.scenario, self.eval_time_s, self._last = episodes, scenario, 0.0, None
+
+        def _on_training_start(self) -> None:
+            self.path.write_text("timesteps,train_wall_time_s,success_rate,miss_median_m,speed_median_mps\n")
+            self._t0 = time.perf_counter()
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+            self._due = False
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self._next:  # evaluate after the update that follows this step
+                self._next = (self.num_timesteps // self.every + 1) * self.every
+                self._due = True
+            return True
+
+        def _on_rollout_start(self) -> None:  # the previous rollout's update has been made
+            if self._due:
+                self.write_row()
+
+        def _on_training_end(self) -> None:
+            if self._due or self._last != self.num_timesteps:  # the final model, as saved
+                self.write_row()
+
+        def write_row(self) -> None:
+            from .evaluation import run_episodes, summarise
+
+            t = time.perf_counter()
+            train_s = t - self._t0 - self.eval_time_s
+            m = summarise(run_episodes(self.make_policy(self.model), self.scenario, self.episodes, record=False))
+            self.eval_time_s += time.perf_counter() - t
+            self._last, self._due = self.num_timesteps, False
+            with self.path.open("a") as f:
+                f.write(f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
+                        f"{m['speed_median_mps']:.4f}\n")
+
+    return _LearningCurve(make_policy, path, every, episodes, scenario)

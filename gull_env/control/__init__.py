@@ -1,0 +1,1 @@
+"""Optimisation of alpha programs flown in the env (open-loop search with foresight)."""

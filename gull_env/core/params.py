@@ -1,0 +1,40 @@
+"""Physical parameters of the point-mass gull model (paper Table 1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .constants import TABLE1_G_MPS2, TABLE1_MASS_KG, TABLE1_RHO_KGPM3, TABLE1_V0_MPS, TABLE1_WING_AREA_M2
+
+__all__ = ["GullParams", "TABLE1_V0_MPS"]
+
+
+@dataclass(frozen=True)
+class GullParams:
+    """Body and environment constants of the model (paper Table 1).
+
+    ``rho_kgpm3`` is 1.205 kg/m^3. The paper's Table 1 prints "g/m^3", a unit
+    typo: with 1.205 g/m^3 the lift would be about 1000 times smaller than the
+    weight and no trajectory of the sweep could ever rise.
+    """
+
+    wing_area_m2: float = TABLE1_WING_AREA_M2  # S [m^2], Larus canus
+    mass_kg: float = TABLE1_MASS_KG  # M [kg]
+    rho_kgpm3: float = TABLE1_RHO_KGPM3  # rho [kg/m^3] (Table 1 says g/m^3: a typo)
+    g_mps2: float = TABLE1_G_MPS2  # g [m/s^2]
+
+    def __post_init__(self) -> None:
+        for name in ("wing_area_m2", "mass_kg", "rho_kgpm3", "g_mps2"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"GullParams.{name} must be a number, got {value!r}") from None
+            if not value > 0 or value == float("inf"):
+                raise ValueError(f"GullParams.{name} must be finite and > 0, got {value!r}")
+            object.__setattr__(self, name, value)
+
+    @property
+    def k_per_m(self) -> float:
+        """Aerodynamic constant rho*S/(2*M) [1/m]: acceleration = k * V^2 * C."""
+        return 0.5 * self.rho_kgpm3 * self.wing_area_m2 / self.mass_kg

@@ -1,0 +1,163 @@
+"""The batch layer under both GullLanding envs: state buffers, resets, noise and infos.
+
+:class:`LandingBatch` holds N episodes' arrays (columns named in
+:mod:`gull_env.envs.layout`) and does what the single env (N = 1) and the vector
+env share: reset rows, step them through the kernel, draw turbulence and sensor
+noise from each row's own generator, and build info dicts from the layout's names.
+The envs add only their Gymnasium interface.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import LandingConfig
+from .kernel import frame_kernel, frame_kernel_parallel, write_obs
+from .layout import FLYING, OBS_NAMES, OUTCOMES, REWARD_TERMS, S_T, STATE_FIELDS, TD_SUCCESS, TOUCHDOWN_FIELDS
+from .wind import advance_turbulence, frame_wind
+
+__all__ = ["LandingBatch", "initial_state", "PARALLEL_FROM"]
+
+#: batches at least this large use the multi-threaded kernel
+PARALLEL_FROM = 256
+RESET_OPTIONS = ("nominal", "state", "buoy")
+_OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
+_TD_VALUES = [(m, name) for m, name in enumerate(TOUCHDOWN_FIELDS) if m != TD_SUCCESS]
+
+
+def initial_state(cfg: LandingConfig, rng: np.random.Generator | None, options: dict | None):
+    """(state (STATE_FIELDS,), buoy (2,), wind offset (2,), turbulence state (2,)) for a new episode.
+
+    ``options``: {"nominal": True} gives the exact nominal start with no random
+    draw at all; {"state": (x, z, vx, vz[, alpha])} and {"buoy": (x, z)} override.
+    """
+    options = {} if options is None else dict(options)
+    unknown = set(options) - set(RESET_OPTIONS)
+    if unknown:
+        raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; known: {', '.join(RESET_OPTIONS)}")
+    x, z = cfg.start_m
+    vx, vz = cfg.v0_mps
+    alpha = cfg.alpha0_rad
+    offset = np.array([cfg.wind_mps[0], cfg.wind_mps[1]])
+    turb = np.zeros(2)
+    if not options.get("nominal", False):
+        if cfg.randomized:
+            u = rng.uniform(-1.0, 1.0, size=5)
+            speed = math.hypot(vx, vz) * (1.0 + cfg.init_speed_frac * u[0])
+            gamma = math.atan2(vz, vx) + cfg.init_path_angle_rad * u[1]
+            vx, vz = speed * math.cos(gamma), speed * math.sin(gamma)
+            z += cfg.init_height_m * u[2]
+            x += cfg.init_x_m * u[3]
+            offset[0] += cfg.wind_random_mps * u[4]
+        if cfg.turbulence is not None:
+            su, sw, _, _ = cfg.dryden()
+            turb = rng.normal(size=2) * np.array([su, sw])
+    if "state" in options:
+        st = np.asarray(options["state"], dtype=np.float64).ravel()
+        if st.size not in (4, 5) or not np.all(np.isfinite(st)):
+            raise ValueError("reset options['state'] must be 4 or 5 finite numbers (x, z, vx, vz[, alpha]), "
+                             f"got {options['state']!r}")
+        x, z, vx, vz = st[:4]
+        if st.size == 5:
+            alpha = st[4]
+    buoy = np.asarray(cfg.buoy_m if "buoy" not in options else options["buoy"], dtype=np.float64).ravel()
+    if buoy.size != 2 or not np.all(np.isfinite(buoy)):
+        raise ValueError(f"reset options['buoy'] must be two finite numbers (x, z), got {options.get('buoy')!r}")
+    cfg.check_start((x, z, vx, vz), buoy, "reset")
+    state = np.array([x, z, vx, vz, min(max(alpha, cfg.alpha_low_rad), cfg.alpha_high_rad), 0.0, 0.0])
+    return state, buoy, offset, turb
+
+
+class LandingBatch:
+    """``n`` GullLanding episodes as arrays, stepped together by one kernel call."""
+
+    def __init__(self, cfg: LandingConfig, n: int):
+        self.cfg, self.n = cfg, n
+        self.params = cfg.kernel_params()
+        self.weights = cfg.weights_array()
+        self.noise_std = np.array(cfg.obs_noise_std)
+        self.noisy = bool(np.any(self.noise_std > 0))
+        self._obs_lo, self._obs_hi = (b.astype(np.float32) for b in cfg.obs_bounds())
+        self.kernel = frame_kernel_parallel if n >= PARALLEL_FROM else frame_kernel
+        # a reset draws no random number when nothing is randomised: then resets are vectorised
+        self._draws_on_reset = cfg.randomized or cfg.turbulence is not None
+        self._nominal = None
+        self.state = np.zeros((n, len(STATE_FIELDS)))
+        self.buoy = np.zeros((n, 2))
+        self.action = np.zeros(n)
+        self.wind = np.zeros((n, 2))
+        self.offset = np.zeros((n, 2))
+        self.turb = np.zeros((n, 2))
+        self.outcome = np.zeros(n, np.int64)
+        self.touchdown = np.zeros((n, len(TOUCHDOWN_FIELDS)))
+        self.terms = np.zeros((n, len(REWARD_TERMS)))
+        self.reward = np.zeros(n)
+        self.obs = np.zeros((n, len(OBS_NAMES)), np.float32)
+
+    # ---- resets ------------------------------------------------------------------
+    def reset_rows(self, idx: np.ndarray, rngs, options=None) -> None:
+        """New episodes in rows ``idx``; row i draws from ``rngs[i]``."""
+        cfg = self.cfg
+        if idx.size == 0:
+            return
+        if not self._draws_on_reset and not options:
+            if self._nominal is None:
+                self._nominal = initial_state(cfg, None, {"nominal": True})
+            state, buoy, offset, turb = self._nominal
+            self.state[idx], self.buoy[idx], self.offset[idx], self.turb[idx] = state, buoy, offset, turb
+        else:
+            for i in idx:
+                state, buoy, offset, turb = initial_state(cfg, rngs[i], options)
+                self.state[i], self.buoy[i], self.offset[i], self.turb[i] = state, buoy, offset, turb
+        self.wind[idx] = frame_wind(cfg, np.zeros(idx.size), self.offset[idx], self.turb[idx])
+        for i in idx:
+            write_obs(self.state, self.buoy, self.params, i, self.obs)
+
+    # ---- one frame -----------------------------------------------------------------
+    def step(self, actions: np.ndarray) -> None:
+        """Advance every row by one frame with raw, finite ``actions`` (n,)."""
+        self.action[:] = actions
+        if self.cfg.time_varying_wind:
+            self.wind[:] = frame_wind(self.cfg, self.state[:, S_T], self.offset, self.turb)
+        self.kernel(self.state, self.buoy, self.action, self.wind, self.params, self.weights,
+                    self.outcome, self.touchdown, self.terms, self.reward, self.obs)
+
+    def advance_turbulence(self, rows: np.ndarray, rngs) -> None:
+        """The next frame's turbulence of ``rows`` (no-op without turbulence)."""
+        if self.cfg.turbulence is None:
+            return
+        noise = np.stack([rngs[i].normal(size=2) for i in rows]) if rows.size else np.zeros((0, 2))
+        self.turb[rows] = advance_turbulence(self.cfg, self.turb[rows], noise)
+
+    def add_noise(self, obs: np.ndarray, rows, rngs) -> np.ndarray:
+        """Sensor noise on ``obs`` rows ``rows`` (in place), clipped to the observation bounds."""
+        if self.noisy:
+            for i in rows:
+                noise = (self.noise_std * rngs[i].normal(size=len(OBS_NAMES))).astype(np.float32)
+                obs[i] = np.clip(obs[i] + noise, self._obs_lo, self._obs_hi)
+        return obs
+
+    # ---- infos, from the layout's names ----------------------------------------------
+    def row_info(self, i: int) -> dict:
+        """The info dict of one env after a step (Python scalars)."""
+        code = int(self.outcome[i])
+        info = {"outcome": OUTCOMES[code], "t_s": float(self.state[i, S_T]),
+                "reward_terms": {name: float(self.terms[i, m]) for m, name in enumerate(REWARD_TERMS)}}
+        if code != FLYING:
+            td = self.touchdown[i]
+            info["touchdown"] = {name: float(td[m]) for m, name in _TD_VALUES}
+            info["touchdown"]["success"] = bool(td[TD_SUCCESS])
+        return info
+
+    def batch_info(self, code: np.ndarray, ended: np.ndarray) -> dict:
+        """The info dict of the vector env after a step (arrays; touchdown masked by ``_touchdown``)."""
+        info = {"outcome": _OUTCOME_NAMES[code], "t_s": self.state[:, S_T].copy(),
+                "reward_terms": {name: self.terms[:, m].copy() for m, name in enumerate(REWARD_TERMS)}}
+        if ended.any():
+            td = {name: np.where(ended, self.touchdown[:, m], 0.0) for m, name in _TD_VALUES}
+            td["success"] = ended & (self.touchdown[:, TD_SUCCESS] > 0.0)
+            info["touchdown"] = td
+            info["_touchdown"] = ended.copy()
+        return info

@@ -1,0 +1,244 @@
+"""The configuration of a GullLanding episode: every keyword argument, validated once."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from ..core.checks import check_number
+from ..core.coefficients import FLAT_PLATE, PAPER
+from ..core.constants import ALPHA_STALL_RAD, EPISODE_TIME_LIMIT_S, FRAME_RATE_HZ, PAPER_FIT, TABLE1_V0_MPS
+from ..core.params import GullParams
+from .kernel import KernelParams
+from .layout import DEFAULT_REWARD_WEIGHTS, OBS_NAMES, REWARD_TERMS
+from .wind import TURBULENCE_LEVELS, dryden_parameters
+
+__all__ = ["LandingConfig"]
+
+
+def _reference_points():
+    from ..core.flight import load_reference_flight
+
+    f = load_reference_flight()
+    return (float(f.x[0]), float(f.z[0])), f.landing_point, float(f.alpha[0])
+
+
+@dataclass(frozen=True)
+class LandingConfig:
+    """All keyword arguments of GullLanding-v0, validated (see the env docstring)."""
+
+    coefficients: str = "paper"
+    cl_max: float = PAPER_FIT[0]
+    cd_max: float = PAPER_FIT[1]
+    cd0: float = 0.0
+    control_hz: float = FRAME_RATE_HZ
+    substeps: int = 2
+    time_limit_s: float = EPISODE_TIME_LIMIT_S
+    action_mode: str = "alpha"
+    alpha_low_rad: float = -0.5
+    alpha_high_rad: float = 1.8
+    max_alpha_rate_radps: float = 8.0
+    wing_lag_s: float = 0.0
+    capture_radius_m: float = 0.2
+    safe_speed_mps: float = 5.0
+    stall_speed_mps: float = 2.0
+    touchdown_speed_ref_mps: float = 0.0
+    somersault_terminates: bool = False
+    x_back_m: float = 20.0
+    z_max_m: float = 12.0
+    v_max_mps: float = 25.0
+    water_z_m: float = 0.0
+    buoy_m: tuple | None = None
+    start_m: tuple | None = None
+    v0_mps: tuple = TABLE1_V0_MPS
+    alpha0_rad: float | None = None
+    wind_mps: tuple = (0.0, 0.0)
+    wind_random_mps: float = 0.0
+    gust_mps: float = 0.0
+    gust_start_s: float = 0.5
+    gust_length_s: float = 0.5
+    turbulence: str | None = None
+    init_speed_frac: float = 0.0
+    init_height_m: float = 0.0
+    init_x_m: float = 0.0
+    init_path_angle_rad: float = 0.0
+    obs_noise_std: float | tuple = 0.0
+    reward_weights: dict | None = None
+    params: GullParams = field(default_factory=GullParams)
+
+    def __post_init__(self) -> None:
+        def num(name, lo=None, hi=None, lo_open=False, allow_none=False):
+            v = getattr(self, name)
+            if v is None and allow_none:
+                return
+            object.__setattr__(self, name, check_number(name, v, lo=lo, hi=hi, lo_open=lo_open))
+
+        def pair(name, allow_none=False):
+            v = getattr(self, name)
+            if v is None and allow_none:
+                return
+            try:
+                a, b = (float(c) for c in v)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a pair of numbers, got {v!r}") from None
+            if not (math.isfinite(a) and math.isfinite(b)):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+            object.__setattr__(self, name, (a, b))
+
+        if self.coefficients not in ("paper", "flat_plate"):
+            raise ValueError(f"coefficients must be 'paper' or 'flat_plate', got {self.coefficients!r}")
+        if self.action_mode not in ("alpha", "alpha_rate"):
+            raise ValueError(f"action_mode must be 'alpha' or 'alpha_rate', got {self.action_mode!r}")
+        if self.turbulence is not None and self.turbulence not in TURBULENCE_LEVELS:
+            raise ValueError(f"turbulence must be None, 'light', 'moderate' or 'severe', got {self.turbulence!r}")
+        for name in ("cl_max", "cd_max", "cd0", "wing_lag_s", "wind_random_mps", "init_speed_frac",
+                     "init_height_m", "init_x_m", "init_path_angle_rad", "gust_start_s"):
+            num(name, 0.0)
+        for name in ("control_hz", "time_limit_s", "max_alpha_rate_radps", "capture_radius_m", "safe_speed_mps",
+                     "x_back_m", "z_max_m", "v_max_mps", "gust_length_s"):
+            num(name, 0.0, lo_open=True)
+        num("stall_speed_mps", 0.0)
+        num("touchdown_speed_ref_mps", 0.0)
+        num("gust_mps")
+        num("water_z_m")
+        num("alpha_low_rad", -math.pi, math.pi)
+        num("alpha_high_rad", -math.pi, math.pi)
+        num("alpha0_rad", -math.pi, math.pi, allow_none=True)
+        if not self.alpha_low_rad < self.alpha_high_rad:
+            raise ValueError(f"alpha_low_rad must be < alpha_high_rad, got {self.alpha_low_rad} >= {self.alpha_high_rad}")
+        if self.init_speed_frac >= 1.0:
+            raise ValueError(f"init_speed_frac must be < 1, got {self.init_speed_frac}")
+        if not (isinstance(self.substeps, (int, np.integer)) and not isinstance(self.substeps, bool) and 1 <= self.substeps <= 1000):
+            raise ValueError(f"substeps must be an integer in [1, 1000], got {self.substeps!r}")
+        object.__setattr__(self, "substeps", int(self.substeps))
+        if self.wing_lag_s > 0 and self.action_mode != "alpha":
+            raise ValueError("wing_lag_s applies to action_mode='alpha' only (the rate limit is the wing model of 'alpha_rate')")
+        if not isinstance(self.somersault_terminates, (bool, np.bool_)):
+            raise ValueError(f"somersault_terminates must be True or False, got {self.somersault_terminates!r}")
+        for name in ("wind_mps", "v0_mps"):
+            pair(name)
+        for name in ("buoy_m", "start_m"):
+            pair(name, allow_none=True)
+        n_obs = len(OBS_NAMES)
+        sized = np.ndim(self.obs_noise_std) in (0, 1) and np.size(self.obs_noise_std) in (1, n_obs)
+        noise = np.broadcast_to(np.asarray(self.obs_noise_std, dtype=np.float64), (n_obs,)) if sized else None
+        if noise is None or not np.all(np.isfinite(noise)) or np.any(noise < 0):
+            raise ValueError(f"obs_noise_std must be a number >= 0 or {n_obs} of them (one per observation), "
+                             f"got {self.obs_noise_std!r}")
+        object.__setattr__(self, "obs_noise_std", tuple(float(v) for v in noise))
+        weights = dict(DEFAULT_REWARD_WEIGHTS)
+        if self.reward_weights is not None:
+            if not isinstance(self.reward_weights, dict):
+                raise ValueError(f"reward_weights must be a dict of {REWARD_TERMS}, got {self.reward_weights!r}")
+            unknown = set(self.reward_weights) - set(REWARD_TERMS)
+            if unknown:
+                raise ValueError(f"reward_weights: unknown term(s) {sorted(unknown)}; known: {', '.join(REWARD_TERMS)}")
+            for k, v in self.reward_weights.items():
+                if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v)):
+                    raise ValueError(f"reward_weights[{k!r}] must be a finite number, got {v!r}")
+                weights[k] = float(v)
+        object.__setattr__(self, "reward_weights", weights)
+        if not isinstance(self.params, GullParams):
+            raise ValueError(f"params must be a GullParams, got {type(self.params).__name__}")
+        start, land, alpha0 = _reference_points()
+        if self.start_m is None:
+            object.__setattr__(self, "start_m", start)
+        if self.buoy_m is None:
+            object.__setattr__(self, "buoy_m", land)
+        if self.alpha0_rad is None:
+            object.__setattr__(self, "alpha0_rad", alpha0)
+        self.check_start((*self.start_m, *self.v0_mps), self.buoy_m, "start_m/buoy_m/v0_mps")
+
+    @classmethod
+    def from_kwargs(cls, **kwargs) -> "LandingConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ValueError(f"unknown keyword argument(s) {unknown}; see the GullLandingEnv docstring")
+        return cls(**kwargs)
+
+    # ----- derived quantities -------------------------------------------------
+    @property
+    def frame_dt_s(self) -> float:
+        return 1.0 / self.control_hz
+
+    @property
+    def max_frames(self) -> int:
+        """Frames until truncation: the first frame boundary at or after time_limit_s."""
+        return int(math.ceil(self.time_limit_s * self.control_hz - 1e-9))
+
+    @property
+    def randomized(self) -> bool:
+        return any((self.init_speed_frac, self.init_height_m, self.init_x_m, self.init_path_angle_rad, self.wind_random_mps))
+
+    @property
+    def time_varying_wind(self) -> bool:
+        return self.gust_mps != 0.0 or self.turbulence is not None
+
+    @property
+    def action_bounds(self) -> tuple[float, float]:
+        if self.action_mode == "alpha":
+            return self.alpha_low_rad, self.alpha_high_rad
+        return -self.max_alpha_rate_radps, self.max_alpha_rate_radps
+
+    def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """True bounds of the observation.
+
+        The episode ends on the edge of the flight region (water, z_max_m,
+        x_back_m behind the buoy, capture radius past it, v_max_mps), at the
+        interpolated event point, so each bound is that edge plus a 1 m (or
+        1 m/s) margin for the last sub-step.
+        """
+        span = self.z_max_m - self.water_z_m
+        v = self.v_max_mps + 1.0
+        lo = np.array([-(self.x_back_m + 1.0), -span - 1.0, -v, -v, self.alpha_low_rad, 0.0])
+        hi = np.array([self.capture_radius_m + 1.0, span + 1.0, v, v, self.alpha_high_rad, self.time_limit_s])
+        return lo, hi
+
+    def spaces(self):
+        """(action_space, observation_space) of one environment, float32 Boxes."""
+        from gymnasium import spaces
+
+        a_lo, a_hi = self.action_bounds
+        lo, hi = self.obs_bounds()
+        return (spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32),
+                spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32))
+
+    def check_start(self, state, buoy, where: str) -> None:
+        x, z, vx, vz = state[:4]
+        xb, zb = buoy
+        if not (self.water_z_m < zb < self.z_max_m):
+            raise ValueError(f"{where}: the buoy height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, {self.z_max_m}), got {zb}")
+        if not (self.water_z_m < z < self.z_max_m):
+            raise ValueError(f"{where}: the start height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, {self.z_max_m}), got {z}")
+        if not (xb - self.x_back_m < x < xb + self.capture_radius_m):
+            raise ValueError(f"{where}: the start x' must lie within x_back_m={self.x_back_m} before the buoy, got x'={x}, buoy x'={xb}")
+        if not math.hypot(vx, vz) < self.v_max_mps:
+            raise ValueError(f"{where}: the start speed must be below v_max_mps={self.v_max_mps}")
+
+    def kernel_params(self) -> KernelParams:
+        """The scalars of :func:`~gull_env.envs.kernel.frame_kernel`, by name."""
+        return KernelParams(
+            rate_mode=0.0 if self.action_mode == "alpha" else 1.0,
+            alpha_low_rad=self.alpha_low_rad, alpha_high_rad=self.alpha_high_rad,
+            max_alpha_rate_radps=self.max_alpha_rate_radps, wing_lag_s=self.wing_lag_s,
+            model=float(PAPER if self.coefficients == "paper" else FLAT_PLATE),
+            cl_max=self.cl_max, cd_max=self.cd_max, alpha_stall_rad=ALPHA_STALL_RAD, cd_parasitic=self.cd0,
+            k_per_m=self.params.k_per_m, g_mps2=self.params.g_mps2,
+            frame_dt_s=self.frame_dt_s, substeps=float(self.substeps),
+            capture_radius_m=self.capture_radius_m, safe_speed_mps=self.safe_speed_mps,
+            stall_speed_mps=self.stall_speed_mps, somersault_terminates=1.0 if self.somersault_terminates else 0.0,
+            x_back_m=self.x_back_m, z_max_m=self.z_max_m, v_max_mps=self.v_max_mps, water_z_m=self.water_z_m,
+            time_limit_s=self.time_limit_s, max_frames=float(self.max_frames),
+            touchdown_speed_ref_mps=self.touchdown_speed_ref_mps,
+        )
+
+    def weights_array(self) -> np.ndarray:
+        return np.array([self.reward_weights[k] for k in REWARD_TERMS])
+
+    # ----- turbulence (Dryden, MIL-F-8785C low altitude) ----------------------
+    def dryden(self) -> tuple[float, float, float, float]:
+        """(sigma_u, sigma_w [m/s], L_u, L_w [m]) at the start height (floored at 10 ft)."""
+        return dryden_parameters(self.turbulence, self.start_m[1] - self.water_z_m)

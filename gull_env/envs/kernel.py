@@ -1,0 +1,225 @@
+"""The landing kernel: one control frame of every episode in a batch, in one numba call.
+
+Everything a step does to the physics happens in :func:`frame_kernel` (the single
+env is a batch of 1). It advances the physics core
+(:func:`gull_env.core.physics.rk4_step`) over one frame in sub-steps, finds the
+end-of-episode events between sub-steps by linear interpolation, and computes the
+weighted reward terms. Its scalars are a :class:`KernelParams`, its arrays' columns
+are named in :mod:`gull_env.envs.layout`. Resets, wind and randomness are plain
+numpy (:mod:`gull_env.envs.batch`, :mod:`gull_env.envs.wind`).
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from typing import NamedTuple
+
+from numba import njit, prange
+
+from ..core.coefficients import coefficients_kernel
+from ..core.physics import rk4_step
+from .layout import (
+    DITCHED, FLYING, LANDED, OBS_ALPHA, OBS_DX, OBS_DZ, OBS_TIME_LEFT, OBS_VX, OBS_VZ, OUT_OF_BOUNDS, OVERSHOT,
+    R_ACCURACY, R_DITCH, R_EFFORT, R_PROGRESS, R_STALL, R_SUCCESS, R_TOUCHDOWN_SPEED, S_ALPHA, S_FRAME, S_T, S_VX,
+    S_VZ, S_X, S_Z, SOMERSAULT, TD_ALPHA, TD_MISS, TD_SPEED, TD_SUCCESS, TD_TIME, TD_VX, TD_VZ, TIME_LIMIT,
+)
+
+__all__ = ["KernelParams", "frame_kernel", "frame_kernel_parallel", "write_obs"]
+
+
+class KernelParams(NamedTuple):
+    """The scalars of :func:`frame_kernel` (all float64, so numba sees one tuple type).
+
+    Built by :meth:`gull_env.envs.config.LandingConfig.kernel_params`; flags and counts
+    are stored as floats (1.0 / 0.0, whole numbers).
+    """
+
+    rate_mode: float  # 0: the action is alpha [rad]; 1: it is d(alpha)/dt [rad/s]
+    alpha_low_rad: float
+    alpha_high_rad: float
+    max_alpha_rate_radps: float
+    wing_lag_s: float  # first-order lag of alpha towards the command ("alpha" mode)
+    model: float  # coefficient model code (gull_env.core.coefficients.PAPER / FLAT_PLATE)
+    cl_max: float
+    cd_max: float
+    alpha_stall_rad: float
+    cd_parasitic: float  # C_d0, added to C_d
+    k_per_m: float  # rho S / (2 M)
+    g_mps2: float
+    frame_dt_s: float
+    substeps: float  # RK4 sub-steps per frame
+    capture_radius_m: float
+    safe_speed_mps: float
+    stall_speed_mps: float
+    somersault_terminates: float
+    x_back_m: float
+    z_max_m: float
+    v_max_mps: float
+    water_z_m: float
+    time_limit_s: float
+    max_frames: float
+    touchdown_speed_ref_mps: float
+
+
+@njit(cache=True)
+def _alpha_at(rate_mode, a0, cmd, lag, lo, hi, tau):
+    """Wing angle [rad] a time ``tau`` [s] into the frame."""
+    if rate_mode == 0:
+        if lag > 0.0:
+            return cmd + (a0 - cmd) * math.exp(-tau / lag)
+        return cmd
+    return min(max(a0 + cmd * tau, lo), hi)
+
+
+@njit(cache=True)
+def _crossing(a, b, level):
+    """Fraction s in [0, 1] where a linear segment a->b crosses ``level`` upwards, else 2."""
+    if a < level <= b:
+        return (level - a) / (b - a)
+    return 2.0
+
+
+def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, terms, reward, obs):
+    """Advance every environment of the batch by one control frame.
+
+    Parts: (1) the command from the raw action, clipped; (2) the sub-steps, each an
+    RK4 step of the core with alpha sampled at its stages, the stall time, and the
+    events on the segment it flew (landing by closest approach, ditching, overshoot,
+    leaving the region, somersault), the first one interpolated; (3) the time limit;
+    (4) the touchdown values; (5) the weighted reward terms and their sum; (6) the
+    observation.
+
+    Arrays (columns named in :mod:`gull_env.envs.layout`): state (N, STATE_FIELDS),
+    updated in place; buoy (N, 2); action (N,) raw actions (finite); wind (N, 2) for
+    this frame; ``p`` a KernelParams; weights (REWARD_TERMS,). Outputs: outcome (N,) a
+    code of OUTCOMES; touchdown (N, TOUCHDOWN_FIELDS) at the interpolated event, or at
+    the frame end on truncation; terms (N, REWARD_TERMS); reward (N,); obs (N, OBS_NAMES)
+    float32.
+    """
+    rate_mode = int(p.rate_mode)
+    lo, hi, lag = p.alpha_low_rad, p.alpha_high_rad, p.wing_lag_s
+    model = int(p.model)
+    cl_max, cd_max, a_s, cd_par = p.cl_max, p.cd_max, p.alpha_stall_rad, p.cd_parasitic
+    k, g = p.k_per_m, p.g_mps2
+    n_sub = int(p.substeps)
+    frame_dt = p.frame_dt_s
+    h = frame_dt / n_sub
+    radius = p.capture_radius_m
+    for i in prange(state.shape[0]):
+        x, z, vx, vz = state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ]
+        a0, t = state[i, S_ALPHA], state[i, S_T]
+        xb, zb = buoy[i, 0], buoy[i, 1]
+        wx, wz = wind[i, 0], wind[i, 1]
+        if rate_mode == 0:
+            cmd = min(max(action[i], lo), hi)
+        else:
+            cmd = min(max(action[i], -p.max_alpha_rate_radps), p.max_alpha_rate_radps)
+        d_start = math.sqrt((x - xb) ** 2 + (z - zb) ** 2)
+        code = FLYING
+        stall_time = 0.0
+        # end-of-event values
+        ex, ez, evx, evz, ea, et = x, z, vx, vz, a0, t
+        for j in range(n_sub):
+            ta = j * h
+            al_start = _alpha_at(rate_mode, a0, cmd, lag, lo, hi, ta)
+            al_mid = _alpha_at(rate_mode, a0, cmd, lag, lo, hi, ta + 0.5 * h)
+            al_end = _alpha_at(rate_mode, a0, cmd, lag, lo, hi, ta + h)
+            cl_start, cd_start = coefficients_kernel(model, al_start, cl_max, cd_max, a_s, cd_par)
+            cl_mid, cd_mid = coefficients_kernel(model, al_mid, cl_max, cd_max, a_s, cd_par)
+            cl_end, cd_end = coefficients_kernel(model, al_end, cl_max, cd_max, a_s, cd_par)
+            nx, nz, nvx, nvz = rk4_step(x, z, vx, vz, h, cl_start, cd_start, cl_mid, cd_mid, cl_end, cd_end,
+                                        wx, wz, wx, wz, wx, wz, k, g)
+            ux, uz = nvx - wx, nvz - wz
+            if math.sqrt(ux * ux + uz * uz) < p.stall_speed_mps:
+                stall_time += h
+            # ---- events on the segment (x, z) -> (nx, nz), linear in s ----
+            s_best = 2.0
+            c_best = FLYING
+            px, pz = x - xb, z - zb
+            dx, dz = nx - x, nz - z
+            seg2 = dx * dx + dz * dz
+            s_near = 0.0 if seg2 == 0.0 else min(max(-(px * dx + pz * dz) / seg2, 0.0), 1.0)
+            if s_near < 1.0:
+                qx, qz = px + s_near * dx, pz + s_near * dz
+                if qx * qx + qz * qz <= radius * radius:
+                    s_best, c_best = s_near, LANDED
+            s = _crossing(-z, -nz, -p.water_z_m)  # z falls through the water level
+            if s < s_best:
+                s_best, c_best = s, DITCHED
+            if nvx > 0.0 and nx - xb > radius:  # past the buoy and moving away
+                s = _crossing(x - xb, nx - xb, radius) if x - xb < radius else 0.0
+                if s < s_best:
+                    s_best, c_best = s, OVERSHOT
+            s = _crossing(z, nz, p.z_max_m)
+            if s < s_best:
+                s_best, c_best = s, OUT_OF_BOUNDS
+            s = _crossing(xb - x, xb - nx, p.x_back_m)
+            if s < s_best:
+                s_best, c_best = s, OUT_OF_BOUNDS
+            if s_best > 1.0 and math.sqrt(nvx * nvx + nvz * nvz) > p.v_max_mps:
+                s_best, c_best = 1.0, OUT_OF_BOUNDS
+            if p.somersault_terminates > 0.0:
+                s = _crossing(-vx, -nvx, 0.0)
+                if s < s_best:
+                    s_best, c_best = s, SOMERSAULT
+            if c_best != FLYING:
+                code = c_best
+                ex, ez = x + s_best * dx, z + s_best * dz
+                evx, evz = vx + s_best * (nvx - vx), vz + s_best * (nvz - vz)
+                ea = al_start + s_best * (al_end - al_start)
+                et = t + ta + s_best * h
+                break
+            x, z, vx, vz = nx, nz, nvx, nvz
+        if code == FLYING:
+            a_end = _alpha_at(rate_mode, a0, cmd, lag, lo, hi, frame_dt)
+            ex, ez, evx, evz, ea, et = x, z, vx, vz, a_end, t + frame_dt
+            state[i, S_FRAME] += 1.0
+            if state[i, S_FRAME] >= p.max_frames:
+                code = TIME_LIMIT
+        state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ] = ex, ez, evx, evz
+        state[i, S_ALPHA], state[i, S_T] = ea, et
+        miss = math.sqrt((ex - xb) ** 2 + (ez - zb) ** 2)
+        speed = math.sqrt(evx * evx + evz * evz)
+        outcome[i] = code
+        touchdown[i, TD_MISS], touchdown[i, TD_SPEED], touchdown[i, TD_VX] = miss, speed, evx
+        touchdown[i, TD_VZ], touchdown[i, TD_ALPHA], touchdown[i, TD_TIME] = evz, ea, et
+        success = code == LANDED and speed <= p.safe_speed_mps
+        touchdown[i, TD_SUCCESS] = 1.0 if success else 0.0
+        # ---- reward terms (weighted), each named in layout.REWARD_TERMS ----
+        done = code != FLYING
+        terms[i, R_PROGRESS] = weights[R_PROGRESS] * (d_start - miss)
+        terms[i, R_ACCURACY] = -weights[R_ACCURACY] * miss if done else 0.0
+        terms[i, R_TOUCHDOWN_SPEED] = -weights[R_TOUCHDOWN_SPEED] * (speed - p.touchdown_speed_ref_mps) if done else 0.0
+        terms[i, R_SUCCESS] = weights[R_SUCCESS] if success else 0.0
+        terms[i, R_DITCH] = -weights[R_DITCH] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0
+        terms[i, R_STALL] = -weights[R_STALL] * stall_time
+        terms[i, R_EFFORT] = -weights[R_EFFORT] * (ea - a0) ** 2
+        r = 0.0
+        for m in range(terms.shape[1]):
+            r += terms[i, m]
+        reward[i] = r
+        write_obs(state, buoy, p, i, obs)
+
+
+@njit(cache=True)
+def write_obs(state, buoy, p, i, obs):
+    """The observation of row ``i`` from its true state (columns of layout.OBS_NAMES)."""
+    obs[i, OBS_DX] = state[i, S_X] - buoy[i, 0]
+    obs[i, OBS_DZ] = state[i, S_Z] - buoy[i, 1]
+    obs[i, OBS_VX] = state[i, S_VX]
+    obs[i, OBS_VZ] = state[i, S_VZ]
+    obs[i, OBS_ALPHA] = state[i, S_ALPHA]
+    obs[i, OBS_TIME_LEFT] = max(p.time_limit_s - state[i, S_T], 0.0)
+
+
+def _twin(fn, name):
+    """A distinct function object (own qualname), so numba caches the two compilations apart."""
+    twin = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = name
+    return twin
+
+
+#: serial kernel (single env, small batches) and a multi-threaded twin for large batches, one source
+frame_kernel = njit(cache=True)(_frame_kernel)
+frame_kernel_parallel = njit(cache=True, parallel=True)(_twin(_frame_kernel, "_frame_kernel_parallel"))

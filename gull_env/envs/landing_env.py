@@ -1,0 +1,202 @@
+"""GullLanding-v0: land the point-mass seagull on the buoy by choosing alpha."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from .batch import LandingBatch
+from .config import LandingConfig
+from .layout import FLYING, S_ALPHA, S_T, S_VX, S_VZ, S_X, S_Z, TIME_LIMIT
+
+__all__ = ["GullLandingEnv"]
+
+
+class GullLandingEnv(gym.Env):
+    r"""
+    ## Description
+
+    The landing of a black-tailed gull on a buoy, after Eisaki et al., "Landing Dynamics of a
+    Seagull Examined by Field Observation and Mathematical Modeling". The gull is the paper's
+    point mass in the vertical flight plane (x', z): gravity, and lift and drag that depend on
+    the angle of attack alpha (Eqs. 4-7), computed from the air-relative velocity. The agent
+    chooses alpha at the video frame rate; the physics core (`gull_env.physics.rk4_step`)
+    integrates in between. The gull starts at the first frame of the reference flight (a
+    reconstruction, see the README) and must touch down on the buoy top, where the reference
+    flight ends, slowly.
+
+    ## Action Space
+
+    `Box(alpha_low_rad, alpha_high_rad, (1,), float32)`: the angle of attack [rad], default
+    [-0.5, 1.8] (the reference trace spans 0.38-1.36 rad). It is held for the frame (or followed
+    with a first-order lag of `wing_lag_s`). With `action_mode="alpha_rate"` the action is
+    d(alpha)/dt [rad/s] in [-max_alpha_rate_radps, max_alpha_rate_radps] and alpha is
+    integrated and kept within [alpha_low_rad, alpha_high_rad]. Actions outside the bounds are
+    clipped to them; a NaN or infinite action raises `ValueError`.
+
+    ## Observation Space
+
+    `Box(low, high, (6,), float32)`:
+
+    | Num | Observation                      | Min                    | Max                     | Unit |
+    |-----|----------------------------------|------------------------|-------------------------|------|
+    | 0   | x' - x'_buoy                     | -(x_back_m + 1)        | capture_radius_m + 1    | m    |
+    | 1   | z - z_buoy                       | -(z_max_m - water) - 1 | z_max_m - water + 1     | m    |
+    | 2   | v_x' (ground)                    | -(v_max_mps + 1)       | v_max_mps + 1           | m/s  |
+    | 3   | v_z (ground)                     | -(v_max_mps + 1)       | v_max_mps + 1           | m/s  |
+    | 4   | alpha                            | alpha_low_rad          | alpha_high_rad          | rad  |
+    | 5   | time left until the time limit   | 0                      | time_limit_s            | s    |
+
+    The bounds are true: the episode ends on the edge of the flight region, at the interpolated
+    event point. With `obs_noise_std`, Gaussian sensor noise is added and the result clipped to
+    the bounds.
+
+    ## Rewards
+
+    Every term is returned by name, already weighted, in `info["reward_terms"]`; the reward is
+    their sum. Weights are the `reward_weights` dict (defaults in brackets):
+
+    - `progress` [1.0]: decrease of the distance to the buoy top over the frame [m]
+      (potential-based shaping; it sums to the distance gained over the episode);
+    - `accuracy` [10.0]: at the end of the episode, minus the miss distance [m];
+    - `touchdown_speed` [1.0]: at the end of the episode, minus the speed [m/s] at the event
+      (touchdown, ditching, overshoot, ...), so that landing never costs more than missing;
+      the speed is counted from `touchdown_speed_ref_mps` (0 by default), a constant offset
+      of every end event that changes nothing undiscounted but, with a discount, removes the
+      pull towards longer episodes that a large end penalty gives;
+    - `success` [10.0]: +1 on a successful landing (landed with speed <= `safe_speed_mps`);
+    - `ditch` [5.0]: -1 on ditching, leaving the region or (if it ends the episode) somersaulting;
+    - `stall` [1.0]: minus the time [s] in the frame with airspeed below `stall_speed_mps`;
+    - `effort` [1.0]: minus the squared change of alpha over the frame [rad^2].
+
+    ## Starting State
+
+    The reference flight's first frame: x' = 0, z = 1.5 m, v = (5.3, -0.2) m/s (Table 1),
+    alpha = 0.382 rad; the buoy top at the reference landing point (4.784, 0.936) m, the water
+    at z = 0. `init_speed_frac`, `init_height_m`, `init_x_m`, `init_path_angle_rad` and
+    `wind_random_mps` draw uniform perturbations (+-) from `self.np_random` in `reset`.
+    `reset(options={"nominal": True})` gives the exact nominal start: no random draw for the
+    start state, wind offset or turbulence (sensor noise, if configured, still applies);
+    `options={"state": (x, z, vx, vz[, alpha]), "buoy": (x, z)}` override the start and buoy.
+
+    ## Episode End
+
+    Events are found between RK4 sub-steps by linear interpolation, and the touchdown values
+    are those at the event, not at the frame end. `info["outcome"]` is one of:
+
+    - `landed` (terminated): the path's closest approach to the buoy top lies within
+      `capture_radius_m` (0.2 m);
+    - `ditched` (terminated): z falls to the water level;
+    - `overshot` (terminated): x' passes x'_buoy + `capture_radius_m` while v_x' > 0;
+    - `out_of_bounds` (terminated): z > `z_max_m`, more than `x_back_m` behind the buoy, or
+      speed > `v_max_mps`;
+    - `somersault` (terminated, only with `somersault_terminates=True`): v_x' turns negative;
+    - `time_limit` (truncated): `time_limit_s` (3 s) is reached, at the first frame boundary at
+      or after it;
+    - `flying` while the episode runs.
+
+    At the end of every episode `info["touchdown"]` holds `miss_distance_m`, `speed_mps`,
+    `vx_mps`, `vz_mps`, `alpha_rad`, `time_s` and `success`.
+
+    ## Arguments
+
+    `gym.make("GullLanding-v0", **kwargs)`; every argument is a keyword with a default, and a bad
+    value raises `ValueError` naming it.
+
+    - `coefficients="paper"` ("paper" or "flat_plate"), `cl_max=2.25`, `cd_max=1.25` (the
+      paper's best fit), `cd0=0.0` (parasitic drag); `params=GullParams()` (rho in kg/m^3);
+    - `control_hz=59.94`, `substeps=2` (RK4 sub-steps per frame; within 2e-9 m of
+      dt = 0.00015 s over a 3 s episode, see `scripts/bench_env.py`), `time_limit_s=3.0`;
+    - `action_mode="alpha"` or `"alpha_rate"`, `alpha_low_rad=-0.5`, `alpha_high_rad=1.8`,
+      `max_alpha_rate_radps=8.0`, `wing_lag_s=0.0` (first-order lag time constant, "alpha" mode);
+    - `capture_radius_m=0.2`, `safe_speed_mps=5.0`, `stall_speed_mps=2.0`,
+      `touchdown_speed_ref_mps=0.0` (see Rewards),
+      `somersault_terminates=False`, `x_back_m=20.0`, `z_max_m=12.0`, `v_max_mps=25.0`,
+      `water_z_m=0.0`;
+    - `buoy_m=None`, `start_m=None` (None: the reference flight's), `v0_mps=(5.3, -0.2)`,
+      `alpha0_rad=None`;
+    - wind (ground frame; negative w_x' is a headwind): `wind_mps=(0.0, 0.0)` steady,
+      `wind_random_mps=0.0` per-episode uniform offset of w_x', a discrete 1 - cos gust of
+      `gust_mps` added to w_x' from `gust_start_s` for `gust_length_s`, and `turbulence=None`
+      or "light"/"moderate"/"severe" (Dryden, MIL-F-8785C low altitude at the start height,
+      floored at 10 ft; first-order filters, sampled per frame). Wind is held over a frame.
+    - `init_speed_frac`, `init_height_m`, `init_x_m`, `init_path_angle_rad`: randomisation
+      half-widths (0 by default);
+    - `obs_noise_std=0.0`: sensor noise std, one number or one per observation;
+    - `reward_weights=None`: dict overriding some of the weights above;
+    - `render_mode=None`, "rgb_array" or "human".
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}
+
+    def __init__(self, render_mode: str | None = None, **kwargs):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.config = cfg = LandingConfig.from_kwargs(**kwargs)
+        self.action_space, self.observation_space = cfg.spaces()
+        self._batch = LandingBatch(cfg, 1)
+        self._row = np.zeros(1, np.int64)
+        self._trail: list[tuple[float, float]] = []
+        self._renderer = None
+
+    # ------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        b = self._batch
+        b.reset_rows(self._row, [self.np_random], options if options is not None else {})
+        self._trail = [(b.state[0, S_X], b.state[0, S_Z])] if self.render_mode is not None else []
+        if self.render_mode == "human":
+            self.render()
+        return self._observe(), {"outcome": "flying", "t_s": 0.0}
+
+    def step(self, action):
+        try:
+            a = float(action[0]) if isinstance(action, np.ndarray) and action.size == 1 else float(np.asarray(action, dtype=np.float64).reshape(1)[0])
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be one number (shape (1,)), got {action!r}") from None
+        if not np.isfinite(a):
+            raise ValueError(f"action must be finite, got {a}")
+        b = self._batch
+        b.step(a)
+        b.advance_turbulence(self._row, [self.np_random])
+        info = b.row_info(0)
+        code = int(b.outcome[0])
+        if self.render_mode is not None:
+            self._trail.append((float(b.state[0, S_X]), float(b.state[0, S_Z])))
+            if self.render_mode == "human":
+                self.render()
+        return self._observe(), float(b.reward[0]), code not in (FLYING, TIME_LIMIT), code == TIME_LIMIT, info
+
+    def _observe(self) -> np.ndarray:
+        obs = self._batch.obs[:1].copy()
+        return self._batch.add_noise(obs, self._row, [self.np_random])[0]
+
+    # ------------------------------------------------------------------
+    @property
+    def state_dict(self) -> dict:
+        """The true (noise-free) state: position, velocity, alpha, time, buoy and wind."""
+        b = self._batch
+        s = b.state[0]
+        return {"x_m": s[S_X], "z_m": s[S_Z], "vx_mps": s[S_VX], "vz_mps": s[S_VZ], "alpha_rad": s[S_ALPHA],
+                "t_s": s[S_T], "buoy_m": tuple(b.buoy[0]), "wind_mps": tuple(b.wind[0])}
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; use gym.make(..., render_mode='rgb_array')")
+            return None
+        from .rendering import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
+        b = self._batch
+        return self._renderer.draw(b.state[0], b.buoy[0], b.wind[0], self._trail)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

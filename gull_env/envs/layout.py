@@ -1,0 +1,45 @@
+"""Names of the columns that the landing kernel reads and writes, each written once.
+
+The kernel (:mod:`gull_env.envs.kernel`) works on plain float arrays; these
+tuples name their columns, and the integer constants index them. Everything
+else (the envs' info dicts, the policies, the agents' wrappers, evaluation)
+uses these names, never a bare column number. This module imports nothing
+heavy, so policies can use it without numba.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "STATE_FIELDS", "OBS_NAMES", "TOUCHDOWN_FIELDS", "REWARD_TERMS", "OUTCOMES", "DEFAULT_REWARD_WEIGHTS",
+    "S_X", "S_Z", "S_VX", "S_VZ", "S_ALPHA", "S_T", "S_FRAME",
+    "OBS_DX", "OBS_DZ", "OBS_VX", "OBS_VZ", "OBS_ALPHA", "OBS_TIME_LEFT",
+    "TD_MISS", "TD_SPEED", "TD_VX", "TD_VZ", "TD_ALPHA", "TD_TIME", "TD_SUCCESS",
+    "R_PROGRESS", "R_ACCURACY", "R_TOUCHDOWN_SPEED", "R_SUCCESS", "R_DITCH", "R_STALL", "R_EFFORT",
+    "FLYING", "LANDED", "DITCHED", "OVERSHOT", "OUT_OF_BOUNDS", "SOMERSAULT", "TIME_LIMIT",
+]
+
+#: the true state of one episode: position [m], ground velocity [m/s], wing angle [rad],
+#: episode time [s] and frames elapsed
+STATE_FIELDS = ("x_m", "z_m", "vx_mps", "vz_mps", "alpha_rad", "t_s", "frame")
+S_X, S_Z, S_VX, S_VZ, S_ALPHA, S_T, S_FRAME = range(len(STATE_FIELDS))
+
+#: the observation: position relative to the buoy top [m], ground velocity [m/s],
+#: wing angle [rad], time left until the time limit [s]
+OBS_NAMES = ("dx_buoy_m", "dz_buoy_m", "vx_mps", "vz_mps", "alpha_rad", "time_left_s")
+OBS_DX, OBS_DZ, OBS_VX, OBS_VZ, OBS_ALPHA, OBS_TIME_LEFT = range(len(OBS_NAMES))
+
+#: values at the end event of an episode (interpolated between sub-steps); success is 1 or 0
+TOUCHDOWN_FIELDS = ("miss_distance_m", "speed_mps", "vx_mps", "vz_mps", "alpha_rad", "time_s", "success")
+TD_MISS, TD_SPEED, TD_VX, TD_VZ, TD_ALPHA, TD_TIME, TD_SUCCESS = range(len(TOUCHDOWN_FIELDS))
+
+#: the reward's terms; the reward is their sum and ``info["reward_terms"]`` names them
+REWARD_TERMS = ("progress", "accuracy", "touchdown_speed", "success", "ditch", "stall", "effort")
+R_PROGRESS, R_ACCURACY, R_TOUCHDOWN_SPEED, R_SUCCESS, R_DITCH, R_STALL, R_EFFORT = range(len(REWARD_TERMS))
+DEFAULT_REWARD_WEIGHTS = {
+    "progress": 1.0, "accuracy": 10.0, "touchdown_speed": 1.0, "success": 10.0,
+    "ditch": 5.0, "stall": 1.0, "effort": 1.0,
+}
+
+#: outcome codes of the kernel; 0 means the episode goes on
+OUTCOMES = ("flying", "landed", "ditched", "overshot", "out_of_bounds", "somersault", "time_limit")
+FLYING, LANDED, DITCHED, OVERSHOT, OUT_OF_BOUNDS, SOMERSAULT, TIME_LIMIT = range(len(OUTCOMES))

@@ -1,0 +1,115 @@
+"""How the bundled reference flight is made. It is a RECONSTRUCTION.
+
+The paper's field data and figures are not published, so the reference flight
+is generated from a hidden "truth" that agrees with every number the paper
+reports (Table 1's initial velocity, alpha near pi/8 until 0.73 s then a sharp
+rise, landing at 1.50 s, the sweep's patterns and best fit). Every choice is a
+field of :class:`TruthChoices`; ``scripts/make_reference_flight.py`` writes the
+CSV from the defaults.
+
+The truth is the same point-mass model (one physics core) with:
+
+* the "paper" coefficients at ``(cl_max, cd_max)`` plus parasitic drag ``cd0``;
+* a light headwind: steady ``headwind_mps`` plus a discrete 1 - cos gust of
+  ``gust_mps`` peaking at ``gust_peak_s`` with length ``gust_len_s``, and a
+  steady vertical wind ``updraft_mps``. The paper (Sec. 4) names wind as the
+  likely reason its still-air best fit flies past the landing point;
+* the air-relative angle of attack alpha_air(t): a slow drift around pi/8 until
+  ``flare_start_s`` (0.73 s, paper Sec. 3.1), then a smooth, sharp rise by
+  ``flare_rise_rad`` over ``flare_len_s``.
+
+The "measured" columns are what the paper's method would see: the ground
+flight-path angle phi = atan2(v_z, v_x') (Eq. 2), the wing angle
+theta = alpha_air + phi_air, and alpha = theta - phi (Eq. 3), so the alpha
+column is ground-relative, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..core.coefficients import PaperCoefficients, wrap_angle
+from ..core.flight import Flight
+from ..core.params import TABLE1_V0_MPS, GullParams
+from ..core.physics import simulate
+
+__all__ = ["TruthChoices", "reconstruct_reference_flight", "FPS", "N_FRAMES"]
+
+FPS = 59.94  # camera frame rate [frame/s] (paper Sec. 2.1.2)
+N_FRAMES = 91  # frames 0..90: t = 0 .. 1.5015 s, the 1.50 s before landing
+_SUBSTEPS = 112  # RK4 steps per frame for the truth (h = 0.000149 s)
+
+
+@dataclass(frozen=True)
+class TruthChoices:
+    """The documented hidden truth behind the reference reconstruction."""
+
+    cl_max: float = 1.712
+    cd_max: float = 1.783
+    cd0: float = 0.0
+    headwind_mps: float = 0.922
+    gust_mps: float = 3.02
+    gust_peak_s: float = 0.88
+    gust_len_s: float = 0.787
+    updraft_mps: float = 0.0
+    alpha0_rad: float = 0.376  # alpha_air at t = 0
+    alpha_drift_rad: float = 0.015  # change of alpha_air over [0, flare_start_s]
+    wobble_rad: float = 0.0  # amplitude of a slow sinusoidal wobble
+    wobble_period_s: float = 0.5
+    flare_start_s: float = 0.73
+    flare_rise_rad: float = 0.712
+    flare_len_s: float = 0.582
+    z0_m: float = 1.5  # start height above the water [m]
+
+    def alpha_air(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        base = self.alpha0_rad + self.alpha_drift_rad * np.clip(t / self.flare_start_s, 0.0, None)
+        base = base + self.wobble_rad * np.sin(2 * math.pi * t / self.wobble_period_s)
+        u = np.clip((t - self.flare_start_s) / self.flare_len_s, 0.0, 1.0)
+        drift_stop = self.alpha_drift_rad * np.clip(t / self.flare_start_s - 1.0, 0.0, None)
+        return base - drift_stop + self.flare_rise_rad * u * u * (3.0 - 2.0 * u)
+
+    def wind(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        u = (t - (self.gust_peak_s - 0.5 * self.gust_len_s)) / self.gust_len_s
+        gust = np.where((u >= 0) & (u <= 1), 0.5 * (1.0 - np.cos(2 * math.pi * u)), 0.0)
+        wx = -(self.headwind_mps + self.gust_mps * gust)  # a headwind blows towards -x'
+        return np.stack([wx, np.full_like(t, self.updraft_mps)], axis=-1)
+
+
+def truth_trajectory(choices: TruthChoices = TruthChoices(), params: GullParams = GullParams()):
+    """The truth integrated at 112 RK4 steps per frame, and its frame indices."""
+    dt = 1.0 / FPS / _SUBSTEPS
+    n = (N_FRAMES - 1) * _SUBSTEPS
+    traj = simulate(
+        choices.alpha_air,
+        PaperCoefficients(choices.cl_max, choices.cd_max, cd0=choices.cd0),
+        params, v0=TABLE1_V0_MPS, duration=n * dt, dt=dt, z0=choices.z0_m, wind=choices.wind,
+    )
+    return traj, np.arange(N_FRAMES) * _SUBSTEPS
+
+
+def reconstruct_reference_flight(choices: TruthChoices = TruthChoices(), params: GullParams = GullParams()) -> Flight:
+    """Generate the reference flight (a reconstruction) from ``choices``."""
+    traj, idx = truth_trajectory(choices, params)
+    t = traj.t[idx]
+    vx, vz = traj.vx[idx], traj.vz[idx]
+    w = choices.wind(t)
+    phi = np.arctan2(vz, vx)
+    phi_air = np.arctan2(vz - w[:, 1], vx - w[:, 0])
+    theta = np.array([wrap_angle(a) for a in choices.alpha_air(t) + phi_air])
+    alpha = np.array([wrap_angle(a) for a in theta - phi])
+    comments = (
+        "gull-landing reference flight -- a RECONSTRUCTION, not measured data.",
+        "The field data of Eisaki et al. (landing of Larus crassirostris) is not published;",
+        "this flight was generated by scripts/make_reference_flight.py from gull_env.reconstruction",
+        "so that it agrees with every number the paper reports. Hidden truth: "
+        + "; ".join(f"{k}={v:.6g}" for k, v in asdict(choices).items()),
+        f"Frames at {FPS} fps, t = 0 .. {t[-1]:.4f} s; SI units, radians; alpha = theta - phi (ground-relative).",
+        "x = horizontal distance along the flight direction from the first frame [m]; z = height above the water [m].",
+    )
+    return Flight(t=t, x=traj.x[idx], z=traj.z[idx], theta=theta, phi=phi, alpha=alpha,
+                  source="<reconstruction>", comments=comments)

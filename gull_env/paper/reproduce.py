@@ -1,0 +1,158 @@
+"""`gull reproduce`: the paper's Sec. 3.2 from a flight file, with figures."""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..core.checks import refuse_overwrite
+from ..core.coefficients import PaperCoefficients
+from ..core.constants import SIM_DT_S
+from ..core.flight import REFERENCE_FLIGHT_PATH, Flight, load_flight
+from ..core.params import TABLE1_V0_MPS, GullParams
+from ..core.physics import simulate
+from .sweep import PATTERNS, SweepResult, classify, sweep
+
+__all__ = ["reproduce", "EXAMPLE_POINTS", "OUTPUT_FILES"]
+
+#: The paper's Fig. 9A-C examples (C_l_max, C_d_max).
+EXAMPLE_POINTS = ((1.0, 5.0), (5.0, 5.0), (9.0, 5.0))
+OUTPUT_FILES = (
+    "summary.json", "sweep.csv", "fig07_trajectory.png", "fig08_alpha.png",
+    "fig09abc_patterns.png", "fig09d_bifurcation.png", "fig10_J_map.png", "fig11_fit.png",
+)
+
+
+def _label(flight: Flight) -> str:
+    return "reference flight (reconstruction, not measured data)" if flight.is_reconstruction else f"flight {flight.source}"
+
+
+def _is_reference(flight: Flight) -> bool:
+    try:
+        return Path(flight.source).resolve() == REFERENCE_FLIGHT_PATH.resolve()
+    except OSError:
+        return False
+
+
+def reproduce(
+    out_dir,
+    flight: Flight | str | Path | None = None,
+    *,
+    v0: tuple[float, float] | None = None,
+    dt: float = SIM_DT_S,
+    force: bool = False,
+    progress: bool = True,
+    figures: bool = True,
+    params: GullParams = GullParams(),
+) -> dict:
+    """Run the sweep and fit of the paper on ``flight``; write results to ``out_dir``.
+
+    ``flight`` defaults to the bundled reference reconstruction. ``v0`` defaults
+    to Table 1's (5.3, -0.2) m/s for the reference flight and to the flight's
+    own initial velocity otherwise. Existing output files are only replaced
+    with ``force=True``. Returns the summary dictionary.
+    """
+    from tqdm.auto import tqdm
+
+    t_start = time.perf_counter()
+    if flight is None:
+        flight = load_flight(REFERENCE_FLIGHT_PATH)
+    elif not isinstance(flight, Flight):
+        flight = load_flight(flight)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a directory")
+    refuse_overwrite([out / name for name in OUTPUT_FILES], force, where=f"--out {out}")
+    out.mkdir(parents=True, exist_ok=True)
+    if v0 is None:
+        v0 = TABLE1_V0_MPS if _is_reference(flight) else flight.v0
+    timings: dict[str, float] = {}
+
+    bar = tqdm(total=3 + (len(OUTPUT_FILES) - 2 if figures else 0), desc="gull reproduce", disable=not progress, unit="task")
+    t0 = time.perf_counter()
+    result = sweep(flight, dt=dt, v0=v0, params=params)
+    timings["sweep_s"] = time.perf_counter() - t0
+    bar.update()
+
+    t0 = time.perf_counter()
+    duration = result.duration_s
+    alpha = lambda tau: flight.alpha_at(flight.t[0] + tau)  # noqa: E731
+    models = [PaperCoefficients(*result.best_fit)] + [PaperCoefficients(cl, cd) for cl, cd in EXAMPLE_POINTS]
+    traj = simulate(alpha, models, params, v0=v0, duration=duration, dt=dt, x0=flight.x[0], z0=flight.z[0])
+    timings["simulate_s"] = time.perf_counter() - t0
+    x_land, z_land = flight.landing_point
+    overshoot = float(traj.x[0, -1] - x_land)
+    summary = {
+        "flight": {"source": flight.source, "is_reconstruction": flight.is_reconstruction,
+                   "n_frames": flight.n_frames, "duration_s": flight.duration_s,
+                   "landing_point_m": [x_land, z_land]},
+        "model": {"coefficients": "paper", "rho_kgpm3": params.rho_kgpm3, "wing_area_m2": params.wing_area_m2,
+                  "mass_kg": params.mass_kg, "g_mps2": params.g_mps2, "v0_mps": list(v0),
+                  "dt_s": dt, "duration_s": duration, "n_steps": int(round(duration / dt))},
+        "best_fit": {"cl_max": result.best_fit[0], "cd_max": result.best_fit[1], "J": result.best_J},
+        "patterns": {f"{cl:.1f},{cd:.1f}": _pattern_or_sim(result, cl, cd, traj.vx[i + 1], traj.vz[i + 1])
+                     for i, (cl, cd) in enumerate(EXAMPLE_POINTS)},
+        "pattern_counts": result.pattern_counts(),
+        "overshoot_m": overshoot,
+        "best_fit_end_m": [float(traj.x[0, -1]), float(traj.z[0, -1])],
+        "timings_s": timings,
+    }
+    bar.update()
+    _write_sweep_csv(out / "sweep.csv", result)
+    bar.update()
+    if figures:
+        t0 = time.perf_counter()
+        from . import figures as figs
+
+        for name, fn in (
+            ("fig07_trajectory.png", lambda p: figs.trajectory_figure(p, flight, _label(flight))),
+            ("fig08_alpha.png", lambda p: figs.alpha_figure(p, flight, _label(flight))),
+            ("fig09abc_patterns.png", lambda p: figs.patterns_figure(p, traj, EXAMPLE_POINTS, summary["patterns"], flight, _label(flight))),
+            ("fig09d_bifurcation.png", lambda p: figs.bifurcation_figure(p, result, _label(flight))),
+            ("fig10_J_map.png", lambda p: figs.j_map_figure(p, result, _label(flight))),
+            ("fig11_fit.png", lambda p: figs.fit_figure(p, flight, traj, result, overshoot, _label(flight))),
+        ):
+            fn(out / name)
+            bar.update()
+        timings["figures_s"] = time.perf_counter() - t0
+    bar.close()
+    timings["total_s"] = time.perf_counter() - t_start
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    return summary
+
+
+def _pattern_or_sim(result: SweepResult, cl, cd, vx, vz) -> str:
+    try:
+        return result.pattern_at(cl, cd)
+    except ValueError:  # not on the user's grid: classify the example run itself
+        return PATTERNS[classify(np.ascontiguousarray(vx), np.ascontiguousarray(vz))]
+
+
+def _write_sweep_csv(path: Path, r: SweepResult) -> None:
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["cl_max", "cd_max", "pattern", "J_m", "x_end_m", "z_end_m", "vx_end_mps", "vz_end_mps"])
+        for i, cl in enumerate(r.cl_max):
+            for j, cd in enumerate(r.cd_max):
+                fs = r.final_state[i, j]
+                w.writerow([f"{cl:g}", f"{cd:g}", r.pattern[i, j], f"{r.J[i, j]:.6f}",
+                            f"{fs[0]:.6f}", f"{fs[1]:.6f}", f"{fs[2]:.6f}", f"{fs[3]:.6f}"])
+
+
+def format_summary(summary: dict) -> str:
+    """A short plain-text table of the results."""
+    bf = summary["best_fit"]
+    rows = [
+        ("flight", summary["flight"]["source"] + (" (reconstruction)" if summary["flight"]["is_reconstruction"] else "")),
+        ("best fit (C_l_max, C_d_max)", f"({bf['cl_max']:.2f}, {bf['cd_max']:.2f})   J = {bf['J']:.4f} m"),
+    ]
+    rows += [(f"pattern at ({k})", v) for k, v in summary["patterns"].items()]
+    rows.append(("pattern counts", ", ".join(f"{k} {v}" for k, v in summary["pattern_counts"].items())))
+    rows.append(("best fit passes landing point by", f"{summary['overshoot_m']:+.3f} m at t = {summary['model']['duration_s']:.2f} s"))
+    rows.append(("timings", ", ".join(f"{k} {v:.3f}" for k, v in summary["timings_s"].items())))
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

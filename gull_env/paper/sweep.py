@@ -1,0 +1,266 @@
+"""The paper's parameter sweep over (C_l_max, C_d_max), pattern classes and J.
+
+Sec. 3.2 of the paper: drive the model with the measured alpha trace for
+1.50 s (RK4, dt = 0.00015 s), classify each trajectory and score it against
+the data with
+
+    J = sum_i |z_data(i) - z_model(k_i)|,
+
+where k_i is the model step (over *all* steps) whose x' is nearest x'_data(i).
+Patterns, with precedence somersault > up and down > falling:
+
+* ``somersault``: v_x' < 0 at some step;
+* ``up_and_down``: v_x' >= 0 at every step and v_z > 0 at some step;
+* ``falling``: otherwise, i.e. v_z <= 0 at every step (the paper's "v_z < 0
+  always"; a trajectory that only touches v_z = 0 counts as falling).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from ..core.coefficients import PAPER, _coefficients_array
+from ..core.params import GullParams
+from ..core.physics import n_steps_for, rk4_step, stage_times
+
+__all__ = ["sweep", "SweepResult", "PATTERNS", "nearest_x_cost", "classify", "paper_grid"]
+
+PATTERNS = ("falling", "up_and_down", "somersault")
+_LANES = 8  # trajectories integrated side by side (SIMD lanes + instruction-level parallelism)
+
+
+def paper_grid() -> np.ndarray:
+    """0, 0.25, ..., 10: the paper's grid for C_l_max and C_d_max."""
+    return np.arange(41) * 0.25
+
+
+@njit(cache=True)
+def _nearest_in_run(xm, s, e, d, q):
+    # xm[s..e] is monotone: non-decreasing if d > 0, non-increasing if d < 0.
+    lo = s
+    hi = e + 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if d * xm[mid] < d * q:
+            lo = mid + 1
+        else:
+            hi = mid
+    best = -1
+    best_d = math.inf
+    for c in (lo - 1, lo):
+        if s <= c <= e:
+            dist = abs(xm[c] - q)
+            if dist < best_d:
+                best_d = dist
+                best = c
+    return best, best_d
+
+
+@njit(cache=True)
+def nearest_x_cost(xm, zm, xd, zd):
+    """J = sum_i |zd[i] - zm[k_i]|, k_i = argmin_k |xm[k] - xd[i]| over all k.
+
+    Exact and O((runs + I) log N): the model path is split into monotone runs
+    of x', and each run is searched by bisection.
+    """
+    n = xm.size
+    starts = np.empty(n, np.int64)
+    ends = np.empty(n, np.int64)
+    dirs = np.empty(n, np.int64)
+    r = 0
+    s = 0
+    d = 0
+    for i in range(1, n):
+        step = xm[i] - xm[i - 1]
+        sd = 1 if step > 0 else (-1 if step < 0 else 0)
+        if sd == 0 or sd == d:
+            continue
+        if d == 0:
+            d = sd
+            continue
+        starts[r] = s
+        ends[r] = i - 1
+        dirs[r] = d
+        r += 1
+        s = i - 1
+        d = sd
+    starts[r] = s
+    ends[r] = n - 1
+    dirs[r] = d if d != 0 else 1
+    r += 1
+    total = 0.0
+    for i in range(xd.size):
+        best = -1
+        best_d = math.inf
+        for j in range(r):
+            c, dist = _nearest_in_run(xm, starts[j], ends[j], dirs[j], xd[i])
+            if dist < best_d or (dist == best_d and c < best):
+                best_d = dist
+                best = c
+        total += abs(zd[i] - zm[best])
+    return total
+
+
+@njit(cache=True)
+def classify(vx, vz):
+    """Pattern code of one trajectory: 2 somersault, 1 up and down, 0 falling."""
+    if np.any(vx < 0.0):
+        return 2
+    if np.any(vz > 0.0):
+        return 1
+    return 0
+
+
+@njit(cache=True, parallel=True)
+def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cost, final):
+    """Integrate every (cls[b], cds[b]) trajectory and score it.
+
+    f_l, f_d: unit coefficient shapes C_l/C_l_max, (C_d - cd0)/C_d_max of the
+    paper model at the 2N+1 stage times (the model is linear in C_l_max and
+    C_d_max, so the shapes are evaluated once for the whole grid).
+    """
+    n_steps = (f_l.size - 1) // 2
+    n_traj = cls.size
+    n_blocks = (n_traj + _LANES - 1) // _LANES
+    for blk in prange(n_blocks):
+        # path[n, j] = x' and path[n, L + j] = z of lane j after step n
+        path = np.empty((n_steps + 1, 2 * _LANES))
+        # one array for all lane state, rows of L: x, z, vx, vz, C_l_max, C_d_max,
+        # min v_x', max v_z. Keeping the compute loop free of stores to other
+        # arrays lets LLVM prove no aliasing and vectorise it across lanes.
+        st = np.empty(8 * _LANES)
+        for j in range(_LANES):
+            b = min(blk * _LANES + j, n_traj - 1)
+            st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = state0[0], state0[1], state0[2], state0[3]
+            st[4 * _LANES + j] = cls[b]
+            st[5 * _LANES + j] = cds[b]
+            st[6 * _LANES + j] = state0[2]
+            st[7 * _LANES + j] = state0[3]
+            path[0, j] = state0[0]
+            path[0, _LANES + j] = state0[1]
+        for n in range(n_steps):
+            i = 2 * n
+            l0, lm, l1 = f_l[i], f_l[i + 1], f_l[i + 2]
+            d0, dm, d1 = f_d[i], f_d[i + 1], f_d[i + 2]
+            for j in range(_LANES):
+                sl = st[4 * _LANES + j]
+                sd = st[5 * _LANES + j]
+                x, z, vx, vz = rk4_step(
+                    st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j], h,
+                    sl * l0, sd * d0 + cd0, sl * lm, sd * dm + cd0, sl * l1, sd * d1 + cd0,
+                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k, g,
+                )
+                st[j] = x
+                st[_LANES + j] = z
+                st[2 * _LANES + j] = vx
+                st[3 * _LANES + j] = vz
+                st[6 * _LANES + j] = min(st[6 * _LANES + j], vx)
+                st[7 * _LANES + j] = max(st[7 * _LANES + j], vz)
+            row = path[n + 1]
+            for j in range(_LANES):
+                row[j] = st[j]
+                row[_LANES + j] = st[_LANES + j]
+        for j in range(_LANES):
+            b = blk * _LANES + j
+            if b < n_traj:
+                pattern[b] = 2 if st[6 * _LANES + j] < 0.0 else (1 if st[7 * _LANES + j] > 0.0 else 0)
+                cost[b] = nearest_x_cost(np.ascontiguousarray(path[:, j]), np.ascontiguousarray(path[:, _LANES + j]), xd, zd)
+                for c in range(4):
+                    final[b, c] = st[c * _LANES + j]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Outcome of :func:`sweep` on the grid ``cl_max`` x ``cd_max``."""
+
+    cl_max: np.ndarray  # (n_cl,)
+    cd_max: np.ndarray  # (n_cd,)
+    pattern: np.ndarray  # (n_cl, n_cd) strings, see PATTERNS
+    pattern_code: np.ndarray  # (n_cl, n_cd) int: index into PATTERNS
+    J: np.ndarray  # (n_cl, n_cd) [m]
+    final_state: np.ndarray  # (n_cl, n_cd, 4): x, z, vx, vz at the end
+    best_fit: tuple[float, float]  # (cl_max, cd_max) minimising J
+    best_J: float  # [m]
+    v0: tuple[float, float]  # initial velocity used [m/s]
+    duration_s: float
+    dt_s: float
+
+    def pattern_at(self, cl: float, cd: float) -> str:
+        i = int(np.argmin(np.abs(self.cl_max - cl)))
+        j = int(np.argmin(np.abs(self.cd_max - cd)))
+        if abs(self.cl_max[i] - cl) > 1e-9 or abs(self.cd_max[j] - cd) > 1e-9:
+            raise ValueError(f"({cl}, {cd}) is not a point of the sweep grid")
+        return str(self.pattern[i, j])
+
+    def pattern_counts(self) -> dict[str, int]:
+        return {p: int(np.sum(self.pattern_code == c)) for c, p in enumerate(PATTERNS)}
+
+
+def _grid_axis(values, name: str) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(values, dtype=np.float64))
+    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{name} must be a non-empty 1-D sequence of finite values >= 0")
+    return arr
+
+
+def sweep(
+    flight,
+    cl_max=None,
+    cd_max=None,
+    dt: float = 0.00015,
+    *,
+    duration: float | None = None,
+    v0: tuple[float, float] | None = None,
+    params: GullParams = GullParams(),
+    alpha_stall_rad: float = math.pi / 8,
+    cd0: float = 0.0,
+) -> SweepResult:
+    """Run the paper's sweep of the "paper" model against ``flight``.
+
+    ``cl_max``/``cd_max`` default to the paper's grid 0..10 step 0.25.
+    ``duration`` defaults to 1.5 s, or the flight's span if shorter; ``v0``
+    defaults to the flight's own initial velocity (``flight.v0``). The model
+    starts at the flight's first position.
+    """
+    from ..core.coefficients import PaperCoefficients
+
+    cl_axis = _grid_axis(paper_grid() if cl_max is None else cl_max, "cl_max")
+    cd_axis = _grid_axis(paper_grid() if cd_max is None else cd_max, "cd_max")
+    PaperCoefficients(1.0, 1.0, alpha_stall_rad, cd0)  # validates alpha_stall_rad and cd0
+    if duration is None:
+        duration = min(1.5, round(float(flight.duration_s) / dt) * dt)
+    n = n_steps_for(duration, dt)
+    if v0 is None:
+        v0 = flight.v0
+    v0 = (float(v0[0]), float(v0[1]))
+    ts = stage_times(n, dt)
+    alpha = flight.alpha_at(flight.t[0] + ts)
+    f_l = np.empty(ts.size)
+    f_d = np.empty(ts.size)
+    _coefficients_array(PAPER, alpha, 1.0, 1.0, float(alpha_stall_rad), 0.0, f_l, f_d)
+    cl_grid, cd_grid = np.meshgrid(cl_axis, cd_axis, indexing="ij")
+    cls = np.ascontiguousarray(cl_grid.ravel())
+    cds = np.ascontiguousarray(cd_grid.ravel())
+    pattern = np.empty(cls.size, np.int64)
+    cost = np.empty(cls.size)
+    final = np.empty((cls.size, 4))
+    state0 = np.array([flight.x[0], flight.z[0], v0[0], v0[1]], dtype=np.float64)
+    _sweep_kernel(
+        f_l, f_d, float(cd0), cls, cds, state0, float(dt), params.k_per_m, params.g_mps2,
+        np.ascontiguousarray(flight.x, dtype=np.float64), np.ascontiguousarray(flight.z, dtype=np.float64),
+        pattern, cost, final,
+    )
+    shape = (cl_axis.size, cd_axis.size)
+    J = cost.reshape(shape)
+    best = int(np.argmin(cost))
+    return SweepResult(
+        cl_max=cl_axis, cd_max=cd_axis,
+        pattern=np.array(PATTERNS, dtype=object)[pattern].reshape(shape).astype(str),
+        pattern_code=pattern.reshape(shape), J=J, final_state=final.reshape(shape + (4,)),
+        best_fit=(float(cls[best]), float(cds[best])), best_J=float(cost[best]),
+        v0=v0, duration_s=float(duration), dt_s=float(dt),
+    )

@@ -11,8 +11,10 @@ __all__ = ["DEFAULT_WRAPPERS", "wrapper_chain", "make_agent_env"]
 
 #: the committed agents' chain; add "agents.wrappers.AccelerationObservation" before
 #: ScaledObservation (in the YAML's env_wrapper) to let a policy sense the ground acceleration
-DEFAULT_WRAPPERS = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
-                    "agents.wrappers.ScaledObservation"]
+DEFAULT_WRAPPERS = [
+    {"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
+    "agents.wrappers.ScaledObservation",
+]
 
 
 def wrapper_chain(spec) -> list[tuple[type, dict]]:

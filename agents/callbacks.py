@@ -43,16 +43,30 @@ def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario
             if self._due or self._last != self.num_timesteps:  # the final model, as saved
                 self.write_row()
 
+        def description(self) -> dict:
+            """What the model's JSON records about this curve."""
+            return {
+                "file": self.path.name,
+                "every": self.every,
+                "episodes": self.episodes,
+                "scenario": self.scenario,
+                "eval_time_s": self.eval_time_s,
+            }
+
         def write_row(self) -> None:
             from .evaluation import run_episodes, summarise
 
             t = time.perf_counter()
             train_s = t - self._t0 - self.eval_time_s
-            m = summarise(run_episodes(self.make_policy(self.model), self.scenario, self.episodes, record=False))
+            m = summarise(
+                run_episodes(self.make_policy(self.model), self.scenario, self.episodes, record=False)
+            )
             self.eval_time_s += time.perf_counter() - t
             self._last, self._due = self.num_timesteps, False
             with self.path.open("a") as f:
-                f.write(f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
-                        f"{m['speed_median_mps']:.4f}\n")
+                f.write(
+                    f"{self.num_timesteps},{train_s:.1f},{m['success_rate']:.4f},{m['miss_median_m']:.4f},"
+                    f"{m['speed_median_mps']:.4f}\n"
+                )
 
     return _LearningCurve(make_policy, path, every, episodes, scenario)

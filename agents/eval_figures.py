@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
-import math
-
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-COLOURS = {"seagull": "deeppink", "ppo": "tab:blue", "sac": "tab:green", "glide": "tab:gray", "flare": "tab:orange"}
+from gull_env.core.constants import ALPHA_STALL_RAD  # noqa: E402
+
+COLOURS = {
+    "seagull": "deeppink",
+    "ppo": "tab:blue",
+    "sac": "tab:green",
+    "glide": "tab:gray",
+    "flare": "tab:orange",
+}
 NOTE = "reference start/buoy from the reference flight (a reconstruction, not measured data)"
 
 
 def _c(name):
-    return COLOURS.get(name, None)
+    return COLOURS.get(name)
 
 
 def alpha_figure(path, runs, names):
@@ -23,13 +29,27 @@ def alpha_figure(path, runs, names):
 
     flight = load_reference_flight()
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(flight.t, flight.alpha, color="deeppink", lw=4, alpha=0.25, label="seagull's alpha trace (reconstruction)")
+    ax.plot(
+        flight.t,
+        flight.alpha,
+        color="deeppink",
+        lw=4,
+        alpha=0.25,
+        label="seagull's alpha trace (reconstruction)",
+    )
     for name in names:
         if (name, "nominal") not in runs:
             continue
         tr = np.array(runs[(name, "nominal")]["traces"][0])
-        ax.step(tr[:, 0], tr[:, 1], where="post", color=_c(name), lw=1.5, label=f"{name}: {runs[(name, 'nominal')]['outcome'][0]}")
-    ax.axhline(math.pi / 8, color="k", ls="--", lw=0.8, label="pi/8 (stall)")
+        ax.step(
+            tr[:, 0],
+            tr[:, 1],
+            where="post",
+            color=_c(name),
+            lw=1.5,
+            label=f"{name}: {runs[(name, 'nominal')]['outcome'][0]}",
+        )
+    ax.axhline(ALPHA_STALL_RAD, color="k", ls="--", lw=0.8, label="pi/8 (stall)")
     ax.axvline(0.73, color="k", ls=":", lw=0.8, label="0.73 s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("alpha [rad]")
@@ -53,8 +73,14 @@ def trajectory_figure(path, runs, names):
                 continue
             for k, tr in enumerate(runs[(name, scen)]["traces"][: (1 if scen == "nominal" else 5)]):
                 tr = np.array(tr)
-                ax.plot(tr[:, 2], tr[:, 3], color=_c(name), ls=ls, lw=1.2,
-                        label=f"{name} ({scen})" if k == 0 else None)
+                ax.plot(
+                    tr[:, 2],
+                    tr[:, 3],
+                    color=_c(name),
+                    ls=ls,
+                    lw=1.2,
+                    label=f"{name} ({scen})" if k == 0 else None,
+                )
     xb, zb = flight.landing_point
     ax.plot(xb, zb, "kv", ms=9, label="buoy top")
     ax.axhline(0.0, color="tab:blue", lw=2, alpha=0.5)
@@ -77,8 +103,22 @@ def distribution_figure(path, runs, names, scenarios):
             if (name, s) not in runs:
                 continue
             run = runs[(name, s)]
-            axes[r, 0].hist(run["miss_distance_m"], bins=np.linspace(0, 1.5, 31), histtype="step", lw=1.5, color=_c(name), label=name)
-            axes[r, 1].hist(run["speed_mps"], bins=np.linspace(2, 8, 31), histtype="step", lw=1.5, color=_c(name), label=name)
+            axes[r, 0].hist(
+                run["miss_distance_m"],
+                bins=np.linspace(0, 1.5, 31),
+                histtype="step",
+                lw=1.5,
+                color=_c(name),
+                label=name,
+            )
+            axes[r, 1].hist(
+                run["speed_mps"],
+                bins=np.linspace(2, 8, 31),
+                histtype="step",
+                lw=1.5,
+                color=_c(name),
+                label=name,
+            )
         axes[r, 0].axvline(0.2, color="k", ls=":", lw=0.8)
         axes[r, 0].set_xlabel("miss distance at the end of the episode [m] (capture radius 0.2 m dotted)")
         axes[r, 1].set_xlabel("speed at touchdown / episode end [m/s]")

@@ -17,11 +17,25 @@ from .scenarios import SCENARIO_SEEDS, SCENARIOS, scenario_kwargs
 __all__ = ["evaluate", "run_episodes", "POLICY_NAMES", "METRICS", "flare_onset_s"]
 
 POLICY_NAMES = ("seagull", "ppo", "sac", "glide", "flare")
-METRICS = ("success_rate", "landed_rate", "ditched_rate", "overshot_rate", "miss_median_m", "miss_p95_m",
-           "speed_median_mps", "n_episodes")
+METRICS = (
+    "success_rate",
+    "landed_rate",
+    "ditched_rate",
+    "overshot_rate",
+    "miss_median_m",
+    "miss_p95_m",
+    "speed_median_mps",
+    "n_episodes",
+)
 #: LandingConfig fields that change the reward but not the flight (episodes stay the same)
 REWARD_KWARGS = ("reward_weights", "touchdown_speed_ref_mps", "safe_speed_mps", "stall_speed_mps")
-OUTPUT_FILES = ("evaluation.json", "evaluation.md", "alpha_traces.png", "trajectories.png", "distributions.png")
+OUTPUT_FILES = (
+    "evaluation.json",
+    "evaluation.md",
+    "alpha_traces.png",
+    "trajectories.png",
+    "distributions.png",
+)
 FLARE_ALPHA_RAD = 0.5  # the flare "starts" when alpha first exceeds this (pi/8 + ~0.1 rad)
 FULL_FLARE_ALPHA_RAD = 1.0  # "full" flare: alpha above this (drag near its maximum, lift falling)
 
@@ -52,22 +66,32 @@ def resolve_policies(names, model_dir=None) -> dict:
     return out
 
 
-def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None, record: bool = True, *,
-                 reward_kwargs: dict | None = None, gamma: float = 1.0) -> dict:
+def run_episodes(
+    policy,
+    scenario: str,
+    n_episodes: int,
+    seed: int | None = None,
+    record: bool = True,
+    *,
+    reward_kwargs: dict | None = None,
+    gamma: float = 1.0,
+) -> dict:
     """Run ``n_episodes`` first episodes in parallel in the batched env (episode k: seed + k).
 
     ``reward_kwargs``: env keywords that change only the reward (:data:`REWARD_KWARGS`) on top
     of the scenario's, so the episodes stay those of ``gull evaluate``. The run's
     ``return`` / ``discounted_return`` (per frame ``gamma``) / ``reward_terms`` are per episode.
     """
-    from gull_env.envs.layout import OUTCOMES
     from gull_env.envs.landing_vector_env import GullLandingVectorEnv
+    from gull_env.envs.layout import OUTCOMES
 
     kwargs = scenario_kwargs(scenario)
     extra = set(reward_kwargs or {}) - set(REWARD_KWARGS)
     if extra:
-        raise ValueError(f"reward_kwargs: {sorted(extra)} would change the episodes, not only the reward; "
-                         f"allowed: {', '.join(REWARD_KWARGS)}")
+        raise ValueError(
+            f"reward_kwargs: {sorted(extra)} would change the episodes, not only the reward; "
+            f"allowed: {', '.join(REWARD_KWARGS)}"
+        )
     kwargs.update(reward_kwargs or {})
     seed = SCENARIO_SEEDS[scenario] if seed is None else seed
     venv = GullLandingVectorEnv(num_envs=n_episodes, **kwargs)
@@ -105,19 +129,31 @@ def run_episodes(policy, scenario: str, n_episodes: int, seed: int | None = None
         if not live.any():
             break
     assert set(outcome) <= set(OUTCOMES)
-    return {"outcome": outcome, "success": success, **td, "traces": traces,
-            "return": ret, "discounted_return": ret_disc, "reward_terms": terms}
+    return {
+        "outcome": outcome,
+        "success": success,
+        **td,
+        "traces": traces,
+        "return": ret,
+        "discounted_return": ret_disc,
+        "reward_terms": terms,
+    }
 
 
 def summarise(run: dict) -> dict:
     n = len(run["outcome"])
     rate = lambda name: float(np.mean(run["outcome"] == name))  # noqa: E731
     return {
-        "success_rate": float(np.mean(run["success"])), "landed_rate": rate("landed"),
-        "ditched_rate": rate("ditched"), "overshot_rate": rate("overshot"),
-        "out_of_bounds_rate": rate("out_of_bounds"), "time_limit_rate": rate("time_limit"),
-        "miss_median_m": float(np.median(run["miss_distance_m"])), "miss_p95_m": float(np.percentile(run["miss_distance_m"], 95)),
-        "speed_median_mps": float(np.median(run["speed_mps"])), "n_episodes": n,
+        "success_rate": float(np.mean(run["success"])),
+        "landed_rate": rate("landed"),
+        "ditched_rate": rate("ditched"),
+        "overshot_rate": rate("overshot"),
+        "out_of_bounds_rate": rate("out_of_bounds"),
+        "time_limit_rate": rate("time_limit"),
+        "miss_median_m": float(np.median(run["miss_distance_m"])),
+        "miss_p95_m": float(np.percentile(run["miss_distance_m"], 95)),
+        "speed_median_mps": float(np.median(run["speed_mps"])),
+        "n_episodes": n,
     }
 
 
@@ -136,14 +172,27 @@ def strategy(trace) -> dict:
     before = arr[arr[:, 0] <= (onset if onset is not None else arr[-1, 0]), 1]
     # sample k holds alpha over the frame (t[k-1], t[k]] that ends at t[k]
     above = arr[1:, 1] > FULL_FLARE_ALPHA_RAD
-    return {"flare_onset_s": onset, "alpha_mean_before_flare_rad": float(np.mean(before)),
-            "alpha_max_rad": float(arr[:, 1].max()), "episode_end_s": float(arr[-1, 0]),
-            "full_flare_s": flare_onset_s(trace, FULL_FLARE_ALPHA_RAD),
-            "time_above_full_flare_s": float(np.sum(np.diff(arr[:, 0])[above]))}
+    return {
+        "flare_onset_s": onset,
+        "alpha_mean_before_flare_rad": float(np.mean(before)),
+        "alpha_max_rad": float(arr[:, 1].max()),
+        "episode_end_s": float(arr[-1, 0]),
+        "full_flare_s": flare_onset_s(trace, FULL_FLARE_ALPHA_RAD),
+        "time_above_full_flare_s": float(np.sum(np.diff(arr[:, 0])[above])),
+    }
 
 
-def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episodes: int = 100, *, model_dir=None,
-             force: bool = False, progress: bool = True, figures: bool = True) -> dict:
+def evaluate(
+    out_dir,
+    policies=POLICY_NAMES,
+    scenarios=tuple(SCENARIOS),
+    episodes: int = 100,
+    *,
+    model_dir=None,
+    force: bool = False,
+    progress: bool = True,
+    figures: bool = True,
+) -> dict:
     from tqdm.auto import tqdm
 
     check_episodes(episodes)
@@ -165,7 +214,9 @@ def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episode
             results[name][s] = summarise(run)
             bar.update()
     bar.close()
-    strategies = {name: strategy(runs[(name, "nominal")]["traces"][0]) for name in resolved if (name, "nominal") in runs}
+    strategies = {
+        name: strategy(runs[(name, "nominal")]["traces"][0]) for name in resolved if (name, "nominal") in runs
+    }
     payload = dict(results)
     (out / "evaluation.json").write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
     (out / "evaluation.md").write_text(markdown_table(results, strategies, episodes), encoding="utf-8")
@@ -180,21 +231,40 @@ def evaluate(out_dir, policies=POLICY_NAMES, scenarios=tuple(SCENARIOS), episode
 
 
 def markdown_table(results: dict, strategies: dict, episodes: int) -> str:
-    lines = [f"# Landing evaluation ({episodes} episodes per scenario)", "",
-             "Reference start and buoy from the reference flight (a reconstruction, not measured data).", "",
-             "| policy | scenario | success | landed | ditched | overshot | miss median [m] | miss p95 [m] | speed median [m/s] |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# Landing evaluation ({episodes} episodes per scenario)",
+        "",
+        "Reference start and buoy from the reference flight (a reconstruction, not measured data).",
+        "",
+        "| policy | scenario | success | landed | ditched | overshot | miss median [m] | miss p95 [m] | "
+        "speed median [m/s] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for name, per in results.items():
         for s, m in per.items():
-            lines.append(f"| {name} | {s} | {m['success_rate']:.0%} | {m['landed_rate']:.0%} | {m['ditched_rate']:.0%} | "
-                         f"{m['overshot_rate']:.0%} | {m['miss_median_m']:.3f} | {m['miss_p95_m']:.3f} | {m['speed_median_mps']:.2f} |")
+            lines.append(
+                f"| {name} | {s} | {m['success_rate']:.0%} | {m['landed_rate']:.0%} | "
+                f"{m['ditched_rate']:.0%} | "
+                f"{m['overshot_rate']:.0%} | {m['miss_median_m']:.3f} | {m['miss_p95_m']:.3f} | "
+                f"{m['speed_median_mps']:.2f} |"
+            )
     if strategies:
-        lines += ["", f"Strategy in the nominal episode (flare onset: alpha first above {FLARE_ALPHA_RAD} rad):", "",
-                  f"| policy | alpha before flare [rad] | flare onset [s] | alpha first above {FULL_FLARE_ALPHA_RAD} rad [s] "
-                  f"| time above {FULL_FLARE_ALPHA_RAD} rad [s] | max alpha [rad] | episode end [s] |",
-                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        lines += [
+            "",
+            f"Strategy in the nominal episode (flare onset: alpha first above {FLARE_ALPHA_RAD} rad):",
+            "",
+            "| policy | alpha before flare [rad] | flare onset [s] | alpha first above "
+            f"{FULL_FLARE_ALPHA_RAD} rad [s] "
+            f"| time above {FULL_FLARE_ALPHA_RAD} rad [s] | max alpha [rad] | episode end [s] |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for name, st in strategies.items():
-            onset, full = ("never" if v is None else f"{v:.3f}" for v in (st["flare_onset_s"], st["full_flare_s"]))
-            lines.append(f"| {name} | {st['alpha_mean_before_flare_rad']:.3f} | {onset} | {full} | {st['time_above_full_flare_s']:.3f} "
-                         f"| {st['alpha_max_rad']:.3f} | {st['episode_end_s']:.3f} |")
+            onset, full = (
+                "never" if v is None else f"{v:.3f}" for v in (st["flare_onset_s"], st["full_flare_s"])
+            )
+            lines.append(
+                f"| {name} | {st['alpha_mean_before_flare_rad']:.3f} | {onset} | {full} | "
+                f"{st['time_above_full_flare_s']:.3f} "
+                f"| {st['alpha_max_rad']:.3f} | {st['episode_end_s']:.3f} |"
+            )
     return "\n".join(lines) + "\n"

@@ -39,19 +39,34 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
     check_episodes(episodes)
     nominal = scenario == "nominal"
     rows = []
-    for k in tqdm(range(episodes), desc=f"open-loop bound ({scenario})", unit="episode", disable=not progress):
+    for k in tqdm(
+        range(episodes), desc=f"open-loop bound ({scenario})", unit="episode", disable=not progress
+    ):
         seed = SCENARIO_SEEDS[scenario] + k
-        r = best_open_loop(kwargs, None if nominal else seed, {"nominal": True} if nominal else None, **search)
-        rows.append({"seed": seed, "wind_offset_mps": 0.0 if nominal else _wind_offset_mps(kwargs, seed),
-                     **{f: r[f] for f in ("success", "outcome", "speed_mps", "miss_distance_m")}})
+        r = best_open_loop(
+            kwargs, None if nominal else seed, {"nominal": True} if nominal else None, **search
+        )
+        rows.append(
+            {
+                "seed": seed,
+                "wind_offset_mps": 0.0 if nominal else _wind_offset_mps(kwargs, seed),
+                **{f: r[f] for f in ("success", "outcome", "speed_mps", "miss_distance_m")},
+            }
+        )
     success = np.array([r["success"] for r in rows])
     landed = np.array([r["outcome"] == "landed" for r in rows])
     speed = np.array([r["speed_mps"] for r in rows])
-    return {"scenario": scenario, "n_episodes": episodes, "first_seed": SCENARIO_SEEDS[scenario], "search": search,
-            "success_rate": float(success.mean()), "landed_rate": float(landed.mean()),
-            "speed_median_mps": float(np.median(speed)),
-            "landed_speed_median_mps": float(np.median(speed[landed])) if landed.any() else None,
-            "episodes": rows}
+    return {
+        "scenario": scenario,
+        "n_episodes": episodes,
+        "first_seed": SCENARIO_SEEDS[scenario],
+        "search": search,
+        "success_rate": float(success.mean()),
+        "landed_rate": float(landed.mean()),
+        "speed_median_mps": float(np.median(speed)),
+        "landed_speed_median_mps": float(np.median(speed[landed])) if landed.any() else None,
+        "episodes": rows,
+    }
 
 
 write_bound = write_json

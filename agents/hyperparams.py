@@ -14,12 +14,30 @@ import numpy as np
 
 from gull_env import ENV_ID
 
-__all__ = ["ALGOS", "ENV_ID", "NOISE_TYPES", "check_algo", "hyperparams_path", "load_hyperparams", "algo_kwargs"]
+__all__ = [
+    "ALGOS",
+    "ENV_ID",
+    "NOISE_TYPES",
+    "check_algo",
+    "hyperparams_path",
+    "load_hyperparams",
+    "algo_kwargs",
+]
 
 ALGOS = ("ppo", "sac")
 _HERE = Path(__file__).resolve().parent
-_SB3_KEYS = {"n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "normalize", "frame_stack", "callback",
-             "noise_type", "noise_std"}
+_SB3_KEYS = {
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "env_wrapper",
+    "env_kwargs",
+    "normalize",
+    "frame_stack",
+    "callback",
+    "noise_type",
+    "noise_std",
+}
 #: rl-zoo3's ``noise_type`` values (exploration noise added to off-policy actions, in [-1, 1] units)
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 
@@ -76,7 +94,9 @@ def _linear_schedule(key: str, text: str):
     except ValueError:
         start = math.nan
     if kind != "lin" or not (math.isfinite(start) and start > 0):
-        raise ValueError(f"{key} must be a number or 'lin_<positive number>' (rl-zoo3's linear schedule), got {text!r}")
+        raise ValueError(
+            f"{key} must be a number or 'lin_<positive number>' (rl-zoo3's linear schedule), got {text!r}"
+        )
     return LinearSchedule(start, 0.0, 1.0)  # SB3 passes the progress remaining, 1 -> 0
 
 
@@ -94,7 +114,10 @@ def _action_noise(hp: dict, algo: str, n_actions: int):
             raise ValueError("noise_std is given without noise_type (one of " + ", ".join(NOISE_TYPES) + ")")
         return None
     if algo == "ppo":
-        raise ValueError("noise_type: action noise is for off-policy algorithms (sac); PPO explores through its policy's std")
+        raise ValueError(
+            "noise_type: action noise is for off-policy algorithms (sac); PPO explores through its "
+            "policy's std"
+        )
     name = kind.strip() if isinstance(kind, str) else None
     if name not in NOISE_TYPES:
         raise ValueError(f"noise_type must be one of {', '.join(NOISE_TYPES)}, got {kind!r}")
@@ -109,4 +132,6 @@ def _eval_policy_kwargs(text: str) -> dict:
     tree = ast.parse(text, mode="eval")
     if not (isinstance(tree.body, ast.Call) and getattr(tree.body.func, "id", None) == "dict"):
         raise ValueError(f"policy_kwargs must look like dict(...), got {text!r}")
-    return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}}, {"dict": dict})  # literal dicts/lists only
+    return eval(
+        compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}}, {"dict": dict}
+    )  # literal dicts/lists only

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gull_env.core.constants import EPISODE_TIME_LIMIT_S
 from gull_env.envs.layout import OBS_NAMES, OBS_TIME_LEFT
 
 from .agent_env import DEFAULT_WRAPPERS
@@ -36,19 +37,31 @@ class AgentPolicy:
     equals the time limit also starts an episode.
     """
 
-    def __init__(self, model, alpha_low_rad: float = -0.5, alpha_high_rad: float = 1.8, name: str = "agent",
-                 time_limit_s: float = 3.0, wrappers=None):
+    def __init__(
+        self,
+        model,
+        alpha_low_rad: float = -0.5,
+        alpha_high_rad: float = 1.8,
+        name: str = "agent",
+        time_limit_s: float = EPISODE_TIME_LIMIT_S,
+        wrappers=None,
+    ):
         from .wrappers import chain_flags, wrapper_specs
 
         wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
         flags = chain_flags(wrappers)
         self.uses_acceleration, self.scales_observation, self.rescales_action = (
-            flags["acceleration"], flags["scaled"], flags["rescale"])
+            flags["acceleration"],
+            flags["scaled"],
+            flags["rescale"],
+        )
         n_obs = int(np.prod(model.observation_space.shape))
         wanted = len(OBS_NAMES) + (len(ACCELERATION_NAMES) if self.uses_acceleration else 0)
         if n_obs != wanted:
-            raise ValueError(f"{name}: the model observes {n_obs} numbers, but its wrappers "
-                             f"{[n for n, _ in wrapper_specs(wrappers)]} give {wanted}")
+            raise ValueError(
+                f"{name}: the model observes {n_obs} numbers, but its wrappers "
+                f"{[n for n, _ in wrapper_specs(wrappers)]} give {wanted}"
+            )
         self.model = model
         self.name = name
         self.time_limit_s = float(time_limit_s)
@@ -59,10 +72,12 @@ class AgentPolicy:
 
         raw = np.asarray(observation, dtype=np.float32)
         if raw.shape[-1] != len(OBS_NAMES):
-            raise ValueError(f"observation must have {len(OBS_NAMES)} entries (GullLanding-v0), got shape {raw.shape}")
+            raise ValueError(
+                f"observation must have {len(OBS_NAMES)} entries (GullLanding-v0), got shape {raw.shape}"
+            )
         prev = raw
         if self.uses_acceleration and state is not None:
-            start = raw[..., OBS_TIME_LEFT:OBS_TIME_LEFT + 1] >= self.time_limit_s - 1e-6
+            start = raw[..., OBS_TIME_LEFT : OBS_TIME_LEFT + 1] >= self.time_limit_s - 1e-6
             if episode_start is not None:
                 start = start | np.asarray(episode_start, bool).reshape(raw.shape[:-1] + (1,))
             prev = np.where(start, raw, np.asarray(state, dtype=np.float32).reshape(raw.shape))
@@ -78,8 +93,14 @@ class AgentPolicy:
 
 def agent_policy(model, algo: str, cfg, wrappers) -> AgentPolicy:
     """``model`` behind the raw interface of the env configured by ``cfg`` (a LandingConfig)."""
-    return AgentPolicy(model, cfg.alpha_low_rad, cfg.alpha_high_rad, name=algo, time_limit_s=cfg.time_limit_s,
-                       wrappers=wrappers)
+    return AgentPolicy(
+        model,
+        cfg.alpha_low_rad,
+        cfg.alpha_high_rad,
+        name=algo,
+        time_limit_s=cfg.time_limit_s,
+        wrappers=wrappers,
+    )
 
 
 def load_agent(algo: str, path: str | Path | None = None) -> AgentPolicy:

@@ -6,7 +6,6 @@ Observations are GullLanding-v0's: (x'-x'_b, z-z_b, v_x', v_z, alpha, time left)
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from gull_env.core.constants import ALPHA_STALL_RAD, EPISODE_TIME_LIMIT_S, FRAME_DT_S
@@ -31,7 +30,9 @@ class _Policy:
         single = obs.ndim == 1
         batch = obs.reshape(1, -1) if single else obs
         if batch.shape[-1] != len(OBS_NAMES):
-            raise ValueError(f"observation must have {len(OBS_NAMES)} entries (GullLanding-v0), got shape {obs.shape}")
+            raise ValueError(
+                f"observation must have {len(OBS_NAMES)} entries (GullLanding-v0), got shape {obs.shape}"
+            )
         act = self.alpha(batch).astype(np.float32).reshape(-1, 1)
         return (act[0] if single else act), state
 
@@ -55,7 +56,9 @@ class SeagullReplayPolicy(_Policy):
 
     def alpha(self, obs):
         t = self.time_limit_s - obs[:, OBS_TIME_LEFT]
-        return np.asarray(self.flight.alpha_at(self.flight.t[0] + t + 0.5 * self.frame_s), dtype=np.float64).reshape(-1)
+        return np.asarray(
+            self.flight.alpha_at(self.flight.t[0] + t + 0.5 * self.frame_s), dtype=np.float64
+        ).reshape(-1)
 
 
 class GlidePolicy(_Policy):
@@ -77,8 +80,15 @@ class FlarePolicy(_Policy):
     glide alpha; then pitch up sharply to ``flare_rad`` to shed speed.
     """
 
-    def __init__(self, glide_rad: float = 0.33, gain: float = 1.5, aim_above_m: float = 0.25,
-                 trigger_m: float = 1.3, flare_rad: float = 1.4, time_limit_s: float = EPISODE_TIME_LIMIT_S):
+    def __init__(
+        self,
+        glide_rad: float = 0.33,
+        gain: float = 1.5,
+        aim_above_m: float = 0.25,
+        trigger_m: float = 1.3,
+        flare_rad: float = 1.4,
+        time_limit_s: float = EPISODE_TIME_LIMIT_S,
+    ):
         super().__init__(time_limit_s)
         self.glide_rad, self.gain, self.aim_above_m = glide_rad, gain, aim_above_m
         self.trigger_m, self.flare_rad = trigger_m, flare_rad

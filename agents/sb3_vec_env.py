@@ -54,13 +54,17 @@ class BatchedAgentVecEnv(VecEnv):
 
         wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
         if not batchable(wrappers):
-            raise ValueError(f"env_wrapper {wrappers!r}: the batched env reproduces only {', '.join(KNOWN_WRAPPERS)}")
+            raise ValueError(
+                f"env_wrapper {wrappers!r}: the batched env reproduces only {', '.join(KNOWN_WRAPPERS)}"
+            )
         flags = chain_flags(wrappers)
         self._accel, self._scaled = flags["acceleration"], flags["scaled"]
         env_kwargs = dict(env_kwargs or {})
         probe = make_agent_env(env_kwargs, wrappers=wrappers)  # the spaces, exactly as the wrappers make them
         # RescaleAction's own affine map (gymnasium computes it in extended precision)
-        self._rescale_func = next((w.func for w in _wrapper_stack(probe) if type(w).__name__ == "RescaleAction"), None)
+        self._rescale_func = next(
+            (w.func for w in _wrapper_stack(probe) if type(w).__name__ == "RescaleAction"), None
+        )
         self.venv = GullLandingVectorEnv(num_envs=n_envs, **env_kwargs)
         super().__init__(n_envs, probe.observation_space, probe.action_space)
         probe.close()

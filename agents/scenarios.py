@@ -13,8 +13,13 @@ SCENARIOS: dict[str, dict] = {
     # initial speed +-10 %, height +-0.2 m, path angle +-3 deg
     "randomized": {"init_speed_frac": 0.10, "init_height_m": 0.2, "init_path_angle_rad": math.radians(3.0)},
     # randomized, plus a steady head- or tailwind of up to 1.5 m/s and light Dryden turbulence
-    "windy": {"init_speed_frac": 0.10, "init_height_m": 0.2, "init_path_angle_rad": math.radians(3.0),
-              "wind_random_mps": 1.5, "turbulence": "light"},
+    "windy": {
+        "init_speed_frac": 0.10,
+        "init_height_m": 0.2,
+        "init_path_angle_rad": math.radians(3.0),
+        "wind_random_mps": 1.5,
+        "turbulence": "light",
+    },
 }
 #: first seed of each scenario's evaluation episodes (episode k uses seed + k)
 SCENARIO_SEEDS = {"nominal": 0, "randomized": 10_000, "windy": 20_000}

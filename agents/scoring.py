@@ -22,8 +22,16 @@ from .scenarios import SCENARIO_SEEDS, scenario_kwargs
 __all__ = ["score_under_reward", "scores_table", "write_scores"]
 
 
-def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: str = "randomized",
-                       episodes: int = 100, *, model_dir=None, gamma: float | None = None) -> dict:
+def score_under_reward(
+    policies,
+    algo: str = "sac",
+    conf_file=None,
+    scenario: str = "randomized",
+    episodes: int = 100,
+    *,
+    model_dir=None,
+    gamma: float | None = None,
+) -> dict:
     """Mean return of each policy under the reward of ``algo``'s hyperparameters (``conf_file``).
 
     ``gamma``: the discount per frame (default: the file's ``gamma``, else 0.99, SB3's default).
@@ -58,9 +66,16 @@ def score_under_reward(policies, algo: str = "sac", conf_file=None, scenario: st
             "miss_median_m": float(np.median(run["miss_distance_m"])),
             "speed_median_mps": float(np.median(run["speed_mps"])),
         }
-    return {"reward_of": algo, "hyperparams_file": source,
-            "reward_kwargs": reward_kwargs, "gamma": gamma, "scenario": scenario,
-            "first_seed": SCENARIO_SEEDS[scenario], "n_episodes": episodes, "scores": scores}
+    return {
+        "reward_of": algo,
+        "hyperparams_file": source,
+        "reward_kwargs": reward_kwargs,
+        "gamma": gamma,
+        "scenario": scenario,
+        "first_seed": SCENARIO_SEEDS[scenario],
+        "n_episodes": episodes,
+        "scores": scores,
+    }
 
 
 def scores_table(result: dict) -> str:
@@ -68,15 +83,32 @@ def scores_table(result: dict) -> str:
     from gull_env.envs.layout import REWARD_TERMS
 
     rows = sorted(result["scores"].items(), key=lambda kv: -kv[1]["discounted_return_mean"])
-    head = ["policy", f"discounted return (γ = {result['gamma']:g})", "return", *REWARD_TERMS,
-            "success rate", "miss median [m]", "speed median [m/s]"]
-    lines = [f"Under the reward of {result['hyperparams_file']} ({result['scenario']}, "
-             f"{result['n_episodes']} episodes from seed {result['first_seed']}; means per episode)", "",
-             "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    head = [
+        "policy",
+        f"discounted return (γ = {result['gamma']:g})",
+        "return",
+        *REWARD_TERMS,
+        "success rate",
+        "miss median [m]",
+        "speed median [m/s]",
+    ]
+    lines = [
+        f"Under the reward of {result['hyperparams_file']} ({result['scenario']}, "
+        f"{result['n_episodes']} episodes from seed {result['first_seed']}; means per episode)",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + " --- |" * len(head),
+    ]
     for name, s in rows:
-        cells = [name, f"{s['discounted_return_mean']:.3f}", f"{s['return_mean']:.3f}",
-                 *(f"{s['terms_mean'][k]:.3f}" for k in REWARD_TERMS),
-                 f"{s['success_rate']:.0%}", f"{s['miss_median_m']:.3f}", f"{s['speed_median_mps']:.3f}"]
+        cells = [
+            name,
+            f"{s['discounted_return_mean']:.3f}",
+            f"{s['return_mean']:.3f}",
+            *(f"{s['terms_mean'][k]:.3f}" for k in REWARD_TERMS),
+            f"{s['success_rate']:.0%}",
+            f"{s['miss_median_m']:.3f}",
+            f"{s['speed_median_mps']:.3f}",
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

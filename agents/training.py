@@ -18,10 +18,23 @@ from .loading import agent_policy
 __all__ = ["train"]
 
 
-def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | Path | None = None,
-          tensorboard: str | None = None, progress: bool = True, force: bool = False, verbose: int = 0,
-          conf_file: str | Path | None = None, vec_env: str = "auto", eval_every: int | None = None,
-          eval_episodes: int = 100, eval_scenario: str = "randomized", num_threads: int | None = None) -> Path:
+def train(
+    algo: str,
+    *,
+    seed: int = 0,
+    timesteps: int | None = None,
+    out: str | Path | None = None,
+    tensorboard: str | None = None,
+    progress: bool = True,
+    force: bool = False,
+    verbose: int = 0,
+    conf_file: str | Path | None = None,
+    vec_env: str = "auto",
+    eval_every: int | None = None,
+    eval_episodes: int = 100,
+    eval_scenario: str = "randomized",
+    num_threads: int | None = None,
+) -> Path:
     """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config).
 
     ``eval_every``: every that many timesteps, evaluate the current model deterministically
@@ -33,18 +46,11 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     PyTorch's default. The thread count can change the last bits of the float sums, so the
     count used is recorded in the JSON.
 
-    ``vec_env``: "batched" collects through :class:`agents.batched.BatchedAgentVecEnv` (one
+    ``vec_env``: "batched" collects through :class:`agents.sb3_vec_env.BatchedAgentVecEnv` (one
     kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
     give the same episodes, hence the same model. "auto" picks "batched" when the wrapper
     chain allows it.
     """
-    import stable_baselines3 as sb3
-    import torch
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.monitor import Monitor
-
-    from .sb3_vec_env import BatchedAgentVecEnv, batchable
-
     check_algo(algo)
     if num_threads is not None:
         check_positive_int("--num-threads", num_threads)
@@ -53,63 +59,137 @@ def train(algo: str, *, seed: int = 0, timesteps: int | None = None, out: str | 
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
     if n_timesteps < 1:
         raise ValueError(f"--timesteps must be >= 1, got {timesteps}")
-    out = Path(out) if out is not None else Path("runs") / f"{algo}_{ENV_ID}.zip"
-    if out.suffix != ".zip":
-        out = out.with_suffix(".zip")
-    meta = out.with_suffix(".json")
-    curve_path = out.with_suffix(".curve.csv") if eval_every is not None else None
+    out, meta, curve_path = _output_paths(algo, out, eval_every)
     if eval_every is not None:
-        for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
-            check_positive_int(flag, value)
-        from .scenarios import scenario_kwargs
-
-        scenario_kwargs(eval_scenario)  # an unknown name fails here, before training
+        _check_curve_args(eval_every, eval_episodes, eval_scenario)
     refuse_overwrite((out, meta) + ((curve_path,) if curve_path else ()), force)
     out.parent.mkdir(parents=True, exist_ok=True)
 
     wrappers = hp.get("env_wrapper", DEFAULT_WRAPPERS)
     wrapper_chain(wrappers)  # fail early on a bad name
-    n_envs = int(hp.get("n_envs", 1))
-    if vec_env not in ("auto", "batched", "dummy"):
-        raise ValueError(f"vec_env must be 'auto', 'batched' or 'dummy', got {vec_env!r}")
-    if vec_env == "batched" or (vec_env == "auto" and batchable(wrappers)):  # same episodes as make_vec_env below, one kernel call per step
-        venv = BatchedAgentVecEnv(n_envs, env_kwargs, wrappers)
-        venv.seed(seed)
-    else:
-        venv = make_vec_env(lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed)
-    cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
-    model = cls(hp["policy"], venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard, device="cpu",
-                **algo_kwargs(hp, algo, int(np.prod(venv.action_space.shape))))
+    venv = _make_vec_env(vec_env, int(hp.get("n_envs", 1)), env_kwargs, wrappers, seed)
+    model = _make_model(algo, hp, venv, seed, verbose, tensorboard)
     curve = None
     if curve_path is not None:
-        from gull_env.envs.config import LandingConfig
+        curve = _curve_callback(
+            algo, env_kwargs, wrappers, curve_path, eval_every, eval_episodes, eval_scenario
+        )
+    wall, threads_used = _learn(model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve)
+    model.save(out)
+    venv.close()
+    config = {
+        "algo": algo,
+        "env_id": ENV_ID,
+        "seed": seed,
+        "timesteps": n_timesteps,
+        "wall_time_s": wall,
+        "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file),
+        "hyperparams": hp,
+        "env_kwargs": env_kwargs,
+        "wrappers": wrappers,
+        "vec_env": type(venv).__name__,
+        "torch_threads": threads_used,
+        "learning_curve": None if curve is None else curve.description(),
+        "versions": _versions(),
+    }
+    meta.write_text(json.dumps(config, indent=2, default=str) + "\n", encoding="utf-8")
+    return out
 
-        from .callbacks import LearningCurveCallback
 
-        cfg = LandingConfig.from_kwargs(**env_kwargs)
-        curve = LearningCurveCallback(
-            lambda m: agent_policy(m, algo, cfg, wrappers),
-            curve_path, int(eval_every), int(eval_episodes), eval_scenario)
+def _check_curve_args(eval_every, eval_episodes, eval_scenario) -> None:
+    """The learning curve's arguments, checked before any training."""
+    from .scenarios import scenario_kwargs
+
+    for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
+        check_positive_int(flag, value)
+    scenario_kwargs(eval_scenario)
+
+
+def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard):
+    import stable_baselines3 as sb3
+
+    cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
+    n_actions = int(np.prod(venv.action_space.shape))
+    return cls(
+        hp["policy"],
+        venv,
+        seed=seed,
+        verbose=verbose,
+        tensorboard_log=tensorboard,
+        device="cpu",
+        **algo_kwargs(hp, algo, n_actions),
+    )
+
+
+def _curve_callback(algo, env_kwargs, wrappers, curve_path, eval_every, eval_episodes, eval_scenario):
+    from gull_env.envs.config import LandingConfig
+
+    from .callbacks import LearningCurveCallback
+
+    cfg = LandingConfig.from_kwargs(**env_kwargs)
+    return LearningCurveCallback(
+        lambda m: agent_policy(m, algo, cfg, wrappers),
+        curve_path,
+        int(eval_every),
+        int(eval_episodes),
+        eval_scenario,
+    )
+
+
+def _output_paths(algo: str, out, eval_every) -> tuple[Path, Path, Path | None]:
+    """(model .zip, its .json, the learning curve .curve.csv or None)."""
+    out = Path(out) if out is not None else Path("runs") / f"{algo}_{ENV_ID}.zip"
+    if out.suffix != ".zip":
+        out = out.with_suffix(".zip")
+    return out, out.with_suffix(".json"), (out.with_suffix(".curve.csv") if eval_every is not None else None)
+
+
+def _make_vec_env(vec_env: str, n_envs: int, env_kwargs: dict, wrappers, seed: int):
+    """The training VecEnv: the batched adapter when the wrappers allow it, else SB3's make_vec_env.
+
+    Both give the same episodes with the same seed (tested), so the same model.
+    """
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.monitor import Monitor
+
+    from .sb3_vec_env import BatchedAgentVecEnv, batchable
+
+    if vec_env not in ("auto", "batched", "dummy"):
+        raise ValueError(f"vec_env must be 'auto', 'batched' or 'dummy', got {vec_env!r}")
+    if vec_env == "batched" or (vec_env == "auto" and batchable(wrappers)):
+        venv = BatchedAgentVecEnv(n_envs, env_kwargs, wrappers)
+        venv.seed(seed)
+        return venv
+    return make_vec_env(
+        lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers)), n_envs=n_envs, seed=seed
+    )
+
+
+def _learn(model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve) -> tuple[float, int]:
+    """Run ``model.learn``; (wall time [s] without the curve's evaluations, PyTorch threads used).
+
+    ``num_threads`` is set for the run and restored afterwards, even on failure.
+    """
+    import torch
+
     threads_before = torch.get_num_threads()
     t0 = time.perf_counter()
     try:
         if num_threads is not None:
-            torch.set_num_threads(int(num_threads))  # restored below: train() leaves the process as it found it
-        model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=f"{algo}_seed{seed}", callback=curve)
+            torch.set_num_threads(int(num_threads))
+        model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=log_name, callback=curve)
         wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
-        threads_used = torch.get_num_threads()
+        return wall, torch.get_num_threads()
     finally:
         torch.set_num_threads(threads_before)
-    model.save(out)
-    venv.close()
-    config = {
-        "algo": algo, "env_id": ENV_ID, "seed": seed, "timesteps": n_timesteps, "wall_time_s": wall,
-        "hyperparams_file": f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file), "hyperparams": hp, "env_kwargs": env_kwargs,
-        "wrappers": wrappers, "vec_env": type(venv).__name__, "torch_threads": threads_used,
-        "learning_curve": None if curve is None else {"file": curve_path.name, "every": int(eval_every),
-                                                       "episodes": int(eval_episodes), "scenario": eval_scenario,
-                                                       "eval_time_s": curve.eval_time_s},
-        "versions": {"stable_baselines3": sb3.__version__, "torch": torch.__version__, "python": platform.python_version()},
+
+
+def _versions() -> dict:
+    import stable_baselines3 as sb3
+    import torch
+
+    return {
+        "stable_baselines3": sb3.__version__,
+        "torch": torch.__version__,
+        "python": platform.python_version(),
     }
-    meta.write_text(json.dumps(config, indent=2, default=str) + "\n", encoding="utf-8")
-    return out

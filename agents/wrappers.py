@@ -17,9 +17,22 @@ from gymnasium import spaces
 
 from gull_env.envs.layout import OBS_NAMES, OBS_TIME_LEFT, OBS_VX, OBS_VZ
 
-__all__ = ["ScaledObservation", "AccelerationObservation", "OBS_SCALE", "ACCEL_SCALE_MPS2",
-           "scale_observation", "ground_acceleration", "with_acceleration", "agent_features", "wrapper_specs",
-           "chain_flags", "RESCALE", "ACCELERATION", "SCALED", "ACCELERATION_NAMES"]
+__all__ = [
+    "ScaledObservation",
+    "AccelerationObservation",
+    "OBS_SCALE",
+    "ACCEL_SCALE_MPS2",
+    "scale_observation",
+    "ground_acceleration",
+    "with_acceleration",
+    "agent_features",
+    "wrapper_specs",
+    "chain_flags",
+    "RESCALE",
+    "ACCELERATION",
+    "SCALED",
+    "ACCELERATION_NAMES",
+]
 
 #: the wrapper names the agents' code understands (rl-zoo3 ``env_wrapper`` entries)
 RESCALE = "gymnasium.wrappers.RescaleAction"
@@ -27,7 +40,14 @@ ACCELERATION = "agents.wrappers.AccelerationObservation"
 SCALED = "agents.wrappers.ScaledObservation"
 
 #: typical magnitude of each observation, by name
-_TYPICAL = {"dx_buoy_m": 5.0, "dz_buoy_m": 1.0, "vx_mps": 5.0, "vz_mps": 2.0, "alpha_rad": 1.0, "time_left_s": 3.0}
+_TYPICAL = {
+    "dx_buoy_m": 5.0,
+    "dz_buoy_m": 1.0,
+    "vx_mps": 5.0,
+    "vz_mps": 2.0,
+    "alpha_rad": 1.0,
+    "time_left_s": 3.0,
+}
 OBS_SCALE = np.array([_TYPICAL[name] for name in OBS_NAMES], dtype=np.float32)
 #: what AccelerationObservation appends: the ground acceleration over the last frame
 ACCELERATION_NAMES = ("ax_mps2", "az_mps2")
@@ -41,8 +61,10 @@ def _scale_for(n: int) -> np.ndarray:
         return OBS_SCALE
     if n == _N_WITH_ACCEL:
         return np.concatenate([OBS_SCALE, ACCEL_SCALE_MPS2])
-    raise ValueError(f"observation must have {_N_OBS} (GullLanding-v0) or {_N_WITH_ACCEL} (with acceleration) "
-                     f"entries, got {n}")
+    raise ValueError(
+        f"observation must have {_N_OBS} (GullLanding-v0) or {_N_WITH_ACCEL} (with acceleration) "
+        f"entries, got {n}"
+    )
 
 
 def scale_observation(obs: np.ndarray) -> np.ndarray:
@@ -68,7 +90,9 @@ def ground_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
 
 def with_acceleration(obs: np.ndarray, prev_obs: np.ndarray) -> np.ndarray:
     """Raw observation (..., 6) followed by the ground acceleration (..., 2), float32."""
-    return np.concatenate([np.asarray(obs, dtype=np.float64), ground_acceleration(obs, prev_obs)], axis=-1).astype(np.float32)
+    return np.concatenate(
+        [np.asarray(obs, dtype=np.float64), ground_acceleration(obs, prev_obs)], axis=-1
+    ).astype(np.float32)
 
 
 def agent_features(obs: np.ndarray, prev_obs: np.ndarray, *, acceleration: bool, scaled: bool) -> np.ndarray:
@@ -122,7 +146,9 @@ class AccelerationObservation(gym.Wrapper):
         super().__init__(env)
         space = env.observation_space
         if space.shape != (_N_OBS,):
-            raise ValueError(f"AccelerationObservation wraps GullLanding-v0's ({_N_OBS},) observation, got {space.shape}")
+            raise ValueError(
+                f"AccelerationObservation wraps GullLanding-v0's ({_N_OBS},) observation, got {space.shape}"
+            )
         cfg = env.unwrapped.config
         a_max = 2.0 * (cfg.v_max_mps + 1.0) / cfg.frame_dt_s  # [m/s^2]
         low = np.concatenate([space.low, [-a_max, -a_max]]).astype(np.float32)

@@ -13,19 +13,30 @@ Importing this package registers ``GullLanding-v0`` with Gymnasium and never imp
 torch, stable-baselines3, matplotlib or pygame.
 """
 
+from . import sweep as _sweep_module  # noqa: F401,I001  (the old module path; loaded first so the name below wins)
 from .core.coefficients import FlatPlateCoefficients, PaperCoefficients, make_coefficients
 from .core.flight import Flight, load_flight, load_reference_flight, save_flight
 from .core.params import TABLE1_V0_MPS, GullParams
 from .core.physics import Trajectory, simulate
-from . import sweep as _sweep_module  # noqa: F401,I001  (the old module path; loaded first so the name below wins)
 from .paper.sweep import SweepResult, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "GullParams", "TABLE1_V0_MPS", "PaperCoefficients", "FlatPlateCoefficients", "make_coefficients",
-    "Flight", "load_flight", "load_reference_flight", "save_flight", "simulate", "Trajectory",
-    "sweep", "SweepResult", "__version__",
+    "GullParams",
+    "TABLE1_V0_MPS",
+    "PaperCoefficients",
+    "FlatPlateCoefficients",
+    "make_coefficients",
+    "Flight",
+    "load_flight",
+    "load_reference_flight",
+    "save_flight",
+    "simulate",
+    "Trajectory",
+    "sweep",
+    "SweepResult",
+    "__version__",
 ]
 
 ENV_ID = "GullLanding-v0"

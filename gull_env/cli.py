@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .core.constants import SIM_DT_S
+
 __all__ = ["main"]
 
 
@@ -13,8 +15,12 @@ def _cmd_reproduce(args) -> int:
     from .paper.reproduce import format_summary, reproduce
 
     summary = reproduce(
-        args.out, args.flight, v0=None if args.v0 is None else tuple(args.v0),
-        dt=args.dt, force=args.force, progress=not args.no_progress,
+        args.out,
+        args.flight,
+        v0=None if args.v0 is None else tuple(args.v0),
+        dt=args.dt,
+        force=args.force,
+        progress=not args.no_progress,
     )
     print(format_summary(summary))
     print(f"wrote {args.out}/summary.json, sweep.csv and figures")
@@ -24,9 +30,20 @@ def _cmd_reproduce(args) -> int:
 def _cmd_train(args) -> int:
     from agents.training import train
 
-    path = train(args.algo, seed=args.seed, timesteps=args.timesteps, out=args.out, tensorboard=args.tensorboard,
-                 progress=not args.no_progress, force=args.force, conf_file=args.conf_file, eval_every=args.eval_every,
-                 eval_episodes=args.eval_episodes, eval_scenario=args.eval_scenario, num_threads=args.num_threads)
+    path = train(
+        args.algo,
+        seed=args.seed,
+        timesteps=args.timesteps,
+        out=args.out,
+        tensorboard=args.tensorboard,
+        progress=not args.no_progress,
+        force=args.force,
+        conf_file=args.conf_file,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        eval_scenario=args.eval_scenario,
+        num_threads=args.num_threads,
+    )
     meta = path.with_suffix(".json")
     import json
 
@@ -40,58 +57,134 @@ def _cmd_evaluate(args) -> int:
 
     names = [p.strip() for p in args.policies.split(",") if p.strip()]
     scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
-    res = evaluate(args.out, names, scenarios, args.episodes, model_dir=args.model_dir, force=args.force,
-                   progress=not args.no_progress)
+    res = evaluate(
+        args.out,
+        names,
+        scenarios,
+        args.episodes,
+        model_dir=args.model_dir,
+        force=args.force,
+        progress=not args.no_progress,
+    )
     print((Path(args.out) / "evaluation.md").read_text())
     print(f"wrote {args.out}/evaluation.json, evaluation.md and figures ({res['wall_time_s']:.1f} s)")
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gull", description="gull-landing: the seagull landing study as software")
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("reproduce", help="reproduce the paper's Sec. 3.2 (sweep, patterns, fit) and its figures")
+def _add_reproduce(sub) -> None:
+    p = sub.add_parser(
+        "reproduce", help="reproduce the paper's Sec. 3.2 (sweep, patterns, fit) and its figures"
+    )
     p.add_argument("--out", default="results/reproduce", help="output directory (default: %(default)s)")
-    p.add_argument("--flight", default=None, help="flight CSV (default: the bundled reference reconstruction)")
-    p.add_argument("--v0", type=float, nargs=2, metavar=("VX", "VZ"), default=None,
-                   help="initial velocity [m/s] (default: Table 1 for the reference flight, else from the flight)")
-    p.add_argument("--dt", type=float, default=0.00015, help="RK4 step [s] (default: %(default)s)")
+    p.add_argument(
+        "--flight", default=None, help="flight CSV (default: the bundled reference reconstruction)"
+    )
+    p.add_argument(
+        "--v0",
+        type=float,
+        nargs=2,
+        metavar=("VX", "VZ"),
+        default=None,
+        help="initial velocity [m/s] (default: Table 1 for the reference flight, else from the flight)",
+    )
+    p.add_argument("--dt", type=float, default=SIM_DT_S, help="RK4 step [s] (default: %(default)s)")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_reproduce)
 
+
+def _add_train(sub, scenarios) -> None:
     p = sub.add_parser("train", help="train an SB3 agent (PPO or SAC) on GullLanding-v0")
-    p.add_argument("--algo", required=True, choices=["ppo", "sac"])
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of agents/hyperparams/ALGO.yml")
-    p.add_argument("--out", default=None, help="model path (.zip; a .json of the exact configuration goes beside it); "
-                   "default runs/ALGO_GullLanding-v0.zip")
+    p.add_argument("--algo", required=True, choices=["ppo", "sac"], help="the SB3 algorithm")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the model and the envs (default: %(default)s)"
+    )
+    p.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        help="environment steps to train (default: n_timesteps of the hyperparameter file)",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        help="model path (.zip; a .json of the exact configuration goes "
+        "beside it); default runs/ALGO_GullLanding-v0.zip",
+    )
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="log to TensorBoard in DIR")
-    p.add_argument("--conf-file", default=None, metavar="YML",
-                   help="hyperparameters in rl-zoo3's format (default: agents/hyperparams/ALGO.yml)")
-    p.add_argument("--eval-every", type=int, default=None, metavar="N",
-                   help="every N timesteps, evaluate the current model and append to OUT.curve.csv (learning curve)")
-    p.add_argument("--eval-episodes", type=int, default=100, help="episodes per --eval-every row (default: %(default)s)")
-    p.add_argument("--eval-scenario", default="randomized", help="scenario of the learning curve (default: %(default)s)")
-    p.add_argument("--num-threads", type=int, default=None, metavar="N",
-                   help="PyTorch threads (default: PyTorch's own; 1 was faster here for these small networks)")
+    p.add_argument(
+        "--conf-file",
+        default=None,
+        metavar="YML",
+        help="hyperparameters in rl-zoo3's format (default: agents/hyperparams/ALGO.yml)",
+    )
+    p.add_argument(
+        "--eval-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="every N timesteps, evaluate the current model and append to OUT.curve.csv (learning curve)",
+    )
+    p.add_argument(
+        "--eval-episodes", type=int, default=100, help="episodes per --eval-every row (default: %(default)s)"
+    )
+    p.add_argument(
+        "--eval-scenario",
+        default="randomized",
+        choices=scenarios,
+        help="scenario of the learning curve: %(choices)s (default: %(default)s)",
+    )
+    p.add_argument(
+        "--num-threads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="PyTorch threads (default: PyTorch's own; 1 was faster here for these small networks)",
+    )
     p.add_argument("--force", action="store_true", help="replace an existing model file")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_train)
 
-    p = sub.add_parser("evaluate", help="landing accuracy of policies in the nominal/randomized/windy scenarios")
-    p.add_argument("--policies", default="seagull,ppo,sac,glide,flare", help="comma-separated (default: %(default)s)")
-    p.add_argument("--scenarios", default="nominal,randomized,windy", help="comma-separated (default: %(default)s)")
+
+def _add_evaluate(sub, scenarios) -> None:
+    p = sub.add_parser(
+        "evaluate", help="landing accuracy of policies in the nominal/randomized/windy scenarios"
+    )
+    p.add_argument(
+        "--policies",
+        default="seagull,ppo,sac,glide,flare",
+        help="comma-separated policy names (default: %(default)s)",
+    )
+    p.add_argument(
+        "--scenarios",
+        default=",".join(scenarios),
+        help=f"comma-separated, of {', '.join(scenarios)} (default: %(default)s)",
+    )
     p.add_argument("--episodes", type=int, default=100, help="episodes per scenario (default: %(default)s)")
-    p.add_argument("--out", default="results/evaluate")
-    p.add_argument("--model-dir", default=None, help="directory with ppo_/sac_GullLanding-v0.zip (default: the committed agents/models)")
+    p.add_argument("--out", default="results/evaluate", help="output directory (default: %(default)s)")
+    p.add_argument(
+        "--model-dir",
+        default=None,
+        help="directory with ppo_/sac_GullLanding-v0.zip (default: the committed agents/models)",
+    )
     p.add_argument("--force", action="store_true", help="replace existing output files")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_evaluate)
 
-    from .field.cli import add_track_parser  # `gull track` (field pipeline)
 
+def build_parser() -> argparse.ArgumentParser:
+    """The `gull` parser: reproduce (paper), train and evaluate (agents), track (field pipeline)."""
+    from agents.scenarios import SCENARIOS  # names only: importing it loads no SB3 or torch
+
+    from .field.cli import add_track_parser
+
+    parser = argparse.ArgumentParser(
+        prog="gull", description="gull-landing: the seagull landing study as software"
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_reproduce(sub)
+    _add_train(sub, list(SCENARIOS))
+    _add_evaluate(sub, list(SCENARIOS))
     add_track_parser(sub)
     return parser
 

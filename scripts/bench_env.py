@@ -16,12 +16,20 @@ p.add_argument("--json", default=None)
 a = p.parse_args()
 r = bench_env(repeats=a.repeats, single_steps=a.single_steps, vector_steps=a.vector_steps)
 s = r["single"]
-print(f"single env, random actions + resets (median of {a.repeats}): GullLanding-v0 {s['gull_sps']:,.0f} steps/s, "
-      f"Pendulum-v1 {s['pendulum_sps']:,.0f} steps/s, ratio {s['ratio']:.2f} (target >= 1.0)")
+print(
+    f"single env, random actions + resets (median of {a.repeats}): GullLanding-v0 {s['gull_sps']:,.0f} "
+    "steps/s, "
+    f"Pendulum-v1 {s['pendulum_sps']:,.0f} steps/s, ratio {s['ratio']:.2f} (target >= 1.0)"
+)
 for n, v in r["vector"].items():
-    print(f"vector env N={n}: GullLanding-v0 {v['gull_sps']:,.0f} env-steps/s, CartPole-v1 {v['cartpole_sps']:,.0f}, "
-          f"ratio {v['ratio']:.2f} (target >= 0.3)")
-print(f"default 2 sub-steps vs dt=0.00015 s over a 3 s episode: {r['substep_error_m']:.2e} m (target <= 1e-3 m)")
+    print(
+        f"vector env N={n}: GullLanding-v0 {v['gull_sps']:,.0f} env-steps/s, CartPole-v1 "
+        f"{v['cartpole_sps']:,.0f}, "
+        f"ratio {v['ratio']:.2f} (target >= 0.3)"
+    )
+print(
+    f"default 2 sub-steps vs dt=0.00015 s over a 3 s episode: {r['substep_error_m']:.2e} m (target <= 1e-3 m)"
+)
 if a.json:
     with open(a.json, "w") as fh:
         json.dump(r, fh, indent=2, default=str)

@@ -1,6 +1,7 @@
 """Milliseconds per SAC gradient step by PyTorch thread count, against the default (same run).
 
-Usage: python scripts/bench_sac_threads.py [--threads 1 2] [--repeats 5] [--gradient-steps 500] [--json out.json]
+Usage: python scripts/bench_sac_threads.py [--threads 1 2] [--repeats 5] [--gradient-steps 500]
+           [--json out.json]
 """
 
 import argparse

@@ -10,11 +10,16 @@ from benchlib import bench_sweep
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=7)
-p.add_argument("--ivp-every", type=int, default=1, help="time solve_ivp on every n-th grid point and scale up")
+p.add_argument(
+    "--ivp-every", type=int, default=1, help="time solve_ivp on every n-th grid point and scale up"
+)
 p.add_argument("--json", default=None)
 a = p.parse_args()
 r = bench_sweep(repeats=a.repeats, ivp_every=a.ivp_every)
-print(f"full sweep (1681 trajectories x 10000 RK4 steps): median {r['sweep_median_s']:.3f} s over {a.repeats} runs")
+print(
+    f"full sweep (1681 trajectories x 10000 RK4 steps): median {r['sweep_median_s']:.3f} s over "
+    f"{a.repeats} runs"
+)
 print(f"solve_ivp per trajectory ({r['solve_ivp']}): {r['solve_ivp_full_grid_s']:.1f} s for the grid")
 print(f"ratio solve_ivp / ours: {r['speedup_vs_solve_ivp']:.0f}x")
 print(f"RK4 vs DOP853 (rtol 1e-10) at (2.25, 1.25), end point: {r['best_fit_end_error_vs_dop853_m']:.2e} m")

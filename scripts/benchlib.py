@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from gull_env.core.coefficients import PaperCoefficients
+from gull_env.core.constants import EPISODE_TIME_LIMIT_S, FLIGHT_DURATION_S, FRAME_DT_S, SIM_DT_S
 from gull_env.core.flight import load_reference_flight
 from gull_env.core.params import TABLE1_V0_MPS, GullParams
 from gull_env.core.physics import accel, simulate
@@ -28,8 +29,15 @@ def _ivp_rhs(flight, model: PaperCoefficients, params: GullParams):
     return rhs
 
 
-def bench_sweep(repeats: int = 7, ivp_every: int = 1, ivp_method: str = "RK45", rtol: float = 1e-6, atol: float = 1e-9,
-                reproduce_repeats: int = 3, progress: bool = True) -> dict:
+def bench_sweep(
+    repeats: int = 7,
+    ivp_every: int = 1,
+    ivp_method: str = "RK45",
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    reproduce_repeats: int = 3,
+    progress: bool = True,
+) -> dict:
     """Time the full sweep against scipy's solve_ivp over the same grid."""
     from scipy.integrate import solve_ivp
     from tqdm.auto import tqdm
@@ -48,28 +56,43 @@ def bench_sweep(repeats: int = 7, ivp_every: int = 1, ivp_method: str = "RK45", 
     y0 = [flight.x[0], flight.z[0], *TABLE1_V0_MPS]
     t0 = time.perf_counter()
     for cl, cd in tqdm(grid, desc=f"solve_ivp {ivp_method}", disable=not progress):
-        solve_ivp(_ivp_rhs(flight, PaperCoefficients(cl, cd), params), (0.0, 1.5), y0, method=ivp_method, rtol=rtol, atol=atol)
+        solve_ivp(
+            _ivp_rhs(flight, PaperCoefficients(cl, cd), params),
+            (0.0, FLIGHT_DURATION_S),
+            y0,
+            method=ivp_method,
+            rtol=rtol,
+            atol=atol,
+        )
     ivp_total = (time.perf_counter() - t0) * (len(paper_grid()) ** 2 / len(grid))
 
     # accuracy at the best fit against a tight DOP853 solution
     model = PaperCoefficients(2.25, 1.25)
     ours = simulate(flight.alpha_at, model, params, v0=TABLE1_V0_MPS, x0=flight.x[0], z0=flight.z[0])
-    ref = solve_ivp(_ivp_rhs(flight, model, params), (0.0, 1.5), y0, method="DOP853", rtol=1e-10, atol=1e-12)
+    ref = solve_ivp(
+        _ivp_rhs(flight, model, params), (0.0, FLIGHT_DURATION_S), y0, method="DOP853", rtol=1e-10, atol=1e-12
+    )
     err = float(np.hypot(ref.y[0, -1] - ours.x[-1], ref.y[1, -1] - ours.z[-1]))
 
     rep = []
     for _ in range(reproduce_repeats):
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "gull_env.cli", "reproduce", "--out", d, "--force", "--no-progress"],
-                           check=True, capture_output=True)
+            subprocess.run(
+                [sys.executable, "-m", "gull_env.cli", "reproduce", "--out", d, "--force", "--no-progress"],
+                check=True,
+                capture_output=True,
+            )
             rep.append(time.perf_counter() - t0)
     return {
-        "sweep_median_s": sweep_median, "sweep_runs_s": times,
-        "solve_ivp_full_grid_s": ivp_total, "solve_ivp": f"{ivp_method} rtol={rtol:g} atol={atol:g}, every {ivp_every} grid point(s)",
+        "sweep_median_s": sweep_median,
+        "sweep_runs_s": times,
+        "solve_ivp_full_grid_s": ivp_total,
+        "solve_ivp": f"{ivp_method} rtol={rtol:g} atol={atol:g}, every {ivp_every} grid point(s)",
         "speedup_vs_solve_ivp": ivp_total / sweep_median,
         "best_fit_end_error_vs_dop853_m": err,
-        "reproduce_median_s": statistics.median(rep), "reproduce_runs_s": rep,
+        "reproduce_median_s": statistics.median(rep),
+        "reproduce_runs_s": rep,
     }
 
 
@@ -105,22 +128,26 @@ def _vector_sps(env_id: str, num_envs: int, n_steps: int, seed: int = 0) -> floa
     return sps
 
 
-def substep_convergence(substeps: int, reference_dt: float = 0.00015, seconds: float = 3.0) -> float:
+def substep_convergence(
+    substeps: int, reference_dt: float = SIM_DT_S, seconds: float = EPISODE_TIME_LIMIT_S
+) -> float:
     """End-point distance [m] between `substeps` per frame and steps of ~reference_dt.
 
     Flies the nominal episode with the reference alpha trace held per frame
     (ditching/landing disabled by moving the buoy far away and the water down).
     """
     import gull_env  # noqa: F401  (registers the env)
-    from gull_env.envs.landing_env import GullLandingEnv
     from gull_env.core.flight import load_reference_flight
+    from gull_env.envs.landing_env import GullLandingEnv
 
     flight = load_reference_flight()
-    frame = 1 / 59.94
+    frame = FRAME_DT_S
     fine = max(1, int(round(frame / reference_dt)))
     ends = []
     for n in (substeps, fine):
-        env = GullLandingEnv(substeps=n, time_limit_s=seconds, buoy_m=(40.0, 5.0), water_z_m=-50.0, z_max_m=60.0, x_back_m=60.0)
+        env = GullLandingEnv(
+            substeps=n, time_limit_s=seconds, buoy_m=(40.0, 5.0), water_z_m=-50.0, z_max_m=60.0, x_back_m=60.0
+        )
         env.reset(options={"nominal": True})
         k = 0
         while True:
@@ -132,7 +159,9 @@ def substep_convergence(substeps: int, reference_dt: float = 0.00015, seconds: f
     return float(np.hypot(*(ends[0] - ends[1])))
 
 
-def bench_env(repeats: int = 5, single_steps: int = 20000, vector_steps: int = 200, sizes=(1024, 4096)) -> dict:
+def bench_env(
+    repeats: int = 5, single_steps: int = 20000, vector_steps: int = 200, sizes=(1024, 4096)
+) -> dict:
     """Steps per second of GullLanding-v0 against Pendulum-v1 and CartPole-v1, in one run."""
     import gull_env  # noqa: F401
 
@@ -149,7 +178,9 @@ def bench_env(repeats: int = 5, single_steps: int = 20000, vector_steps: int = 2
     med = lambda rows, key: statistics.median(r[key] for r in rows)  # noqa: E731
     summary = {
         "single": {k: med(out["single"], k) for k in ("gull_sps", "pendulum_sps", "ratio")},
-        "vector": {n: {k: med(out["vector"][n], k) for k in ("gull_sps", "cartpole_sps", "ratio")} for n in sizes},
+        "vector": {
+            n: {k: med(out["vector"][n], k) for k in ("gull_sps", "cartpole_sps", "ratio")} for n in sizes
+        },
         "runs": out,
     }
     summary["substep_error_m"] = substep_convergence(2)

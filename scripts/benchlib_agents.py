@@ -11,7 +11,9 @@ import statistics
 import time
 
 
-def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int = 500, conf_file=None) -> dict:
+def sac_update_ms(
+    thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int = 500, conf_file=None
+) -> dict:
     """Median milliseconds per SAC gradient step for each thread count, and the ratio to the default.
 
     The model is the committed SAC set-up (network, batch size, n_envs from
@@ -35,7 +37,9 @@ def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int
         raise ValueError(f"thread_counts must be positive integers, got {thread_counts!r}")
     hp = load_hyperparams("sac", conf_file)
     default = torch.get_num_threads()
-    venv = BatchedAgentVecEnv(int(hp.get("n_envs", 1)), dict(hp.get("env_kwargs") or {}), hp.get("env_wrapper", DEFAULT_WRAPPERS))
+    venv = BatchedAgentVecEnv(
+        int(hp.get("n_envs", 1)), dict(hp.get("env_kwargs") or {}), hp.get("env_wrapper", DEFAULT_WRAPPERS)
+    )
     venv.seed(0)
     model = sb3.SAC(hp["policy"], venv, seed=0, device="cpu", **algo_kwargs(hp, "sac", 1))
     times = {c: [] for c in counts}
@@ -51,6 +55,10 @@ def sac_update_ms(thread_counts=(1, 2), *, repeats: int = 5, gradient_steps: int
         torch.set_num_threads(default)
         venv.close()
     med = {c: statistics.median(v) for c, v in times.items()}
-    peer = med[default] if default in med else None
-    return {"default_threads": default, "ms_per_step": med, "all_ms": times,
-            "ratio_to_default": {c: (m / peer if peer else None) for c, m in med.items()}}
+    peer = med.get(default)
+    return {
+        "default_threads": default,
+        "ms_per_step": med,
+        "all_ms": times,
+        "ratio_to_default": {c: (m / peer if peer else None) for c, m in med.items()},
+    }

@@ -19,9 +19,14 @@ p.add_argument("--out", default=None, help="JSON file (default results/feasibili
 p.add_argument("--force", action="store_true")
 a = p.parse_args()
 try:
-    r = open_loop_bound(a.scenario, a.episodes, n_knots=a.knots, span_s=a.span, popsize=a.popsize, maxiter=a.maxiter)
+    r = open_loop_bound(
+        a.scenario, a.episodes, n_knots=a.knots, span_s=a.span, popsize=a.popsize, maxiter=a.maxiter
+    )
     path = write_bound(r, a.out or f"results/feasibility/{a.scenario}.json", a.force)
 except (ValueError, FileExistsError) as exc:
-    raise SystemExit(f"error: {exc}")
-print(f"{a.scenario}: a successful open-loop landing found in {r['success_rate']:.0%} of {r['n_episodes']} episodes; "
-      f"landed {r['landed_rate']:.0%}; median best speed {r['speed_median_mps']:.2f} m/s -> {path}")
+    raise SystemExit(f"error: {exc}") from None
+print(
+    f"{a.scenario}: a successful open-loop landing found in {r['success_rate']:.0%} of "
+    f"{r['n_episodes']} episodes; "
+    f"landed {r['landed_rate']:.0%}; median best speed {r['speed_median_mps']:.2f} m/s -> {path}"
+)

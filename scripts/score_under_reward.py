@@ -21,11 +21,18 @@ p.add_argument("--out", default=None, help="also write the result as JSON")
 p.add_argument("--force", action="store_true")
 a = p.parse_args()
 try:
-    r = score_under_reward([s.strip() for s in a.policies.split(",") if s.strip()], a.algo, a.conf_file,
-                           a.scenario, a.episodes, model_dir=a.model_dir, gamma=a.gamma)
+    r = score_under_reward(
+        [s.strip() for s in a.policies.split(",") if s.strip()],
+        a.algo,
+        a.conf_file,
+        a.scenario,
+        a.episodes,
+        model_dir=a.model_dir,
+        gamma=a.gamma,
+    )
     path = write_scores(r, a.out, a.force) if a.out else None
 except (ValueError, FileNotFoundError, FileExistsError) as exc:
-    raise SystemExit(f"error: {exc}")
+    raise SystemExit(f"error: {exc}") from None
 print(scores_table(r), end="")
 if path:
     print(f"-> {path}")

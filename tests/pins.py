@@ -19,10 +19,20 @@ PINS_PATH = Path(__file__).resolve().parent / "data" / "pins.json"
 #: GullLanding-v0 keyword sets whose episodes are pinned
 ENV_CASES = {
     "default": {},
-    "windy": {"init_speed_frac": 0.10, "init_height_m": 0.2, "init_path_angle_rad": 0.05235987755982988,
-              "wind_random_mps": 1.5, "turbulence": "light"},
-    "gust_rate_lag": {"action_mode": "alpha_rate", "gust_mps": 1.0, "wind_mps": (-0.5, 0.1),
-                      "obs_noise_std": 0.01, "turbulence": "moderate"},
+    "windy": {
+        "init_speed_frac": 0.10,
+        "init_height_m": 0.2,
+        "init_path_angle_rad": 0.05235987755982988,
+        "wind_random_mps": 1.5,
+        "turbulence": "light",
+    },
+    "gust_rate_lag": {
+        "action_mode": "alpha_rate",
+        "gust_mps": 1.0,
+        "wind_mps": (-0.5, 0.1),
+        "obs_noise_std": 0.01,
+        "turbulence": "moderate",
+    },
     "flat_plate_lag": {"coefficients": "flat_plate", "wing_lag_s": 0.05, "somersault_terminates": True},
 }
 
@@ -48,7 +58,9 @@ def single_env_episodes(kwargs: dict, seed: int = 7, n_episodes: int = 3) -> str
     for _ in range(n_episodes):
         while True:
             obs, r, term, trunc, info = env.step(env.action_space.sample())
-            rows.append(np.concatenate([obs, [r, term, trunc], list(info["reward_terms"].values()), [info["t_s"]]]))
+            rows.append(
+                np.concatenate([obs, [r, term, trunc], list(info["reward_terms"].values()), [info["t_s"]]])
+            )
             if term or trunc:
                 td = info["touchdown"]
                 rows.append([float(v) for v in td.values()])
@@ -84,10 +96,16 @@ def model_actions(algo: str, n_obs: int = 64, seed: int = 0) -> str:
         from agents.loading import load_agent
 
     rng = np.random.default_rng(seed)
-    obs = np.column_stack([
-        rng.uniform(-6, 0.2, n_obs), rng.uniform(-1, 1, n_obs), rng.uniform(2, 7, n_obs),
-        rng.uniform(-3, 1, n_obs), rng.uniform(0, 1.5, n_obs), rng.uniform(1.0, 3.0, n_obs),
-    ]).astype(np.float32)
+    obs = np.column_stack(
+        [
+            rng.uniform(-6, 0.2, n_obs),
+            rng.uniform(-1, 1, n_obs),
+            rng.uniform(2, 7, n_obs),
+            rng.uniform(-3, 1, n_obs),
+            rng.uniform(0, 1.5, n_obs),
+            rng.uniform(1.0, 3.0, n_obs),
+        ]
+    ).astype(np.float32)
     pol = load_agent(algo)
     act, _ = pol.predict(obs, deterministic=True)
     return _digest(act)
@@ -97,8 +115,12 @@ def sweep_result() -> dict:
     import gull_env
 
     r = gull_env.sweep(gull_env.load_reference_flight(), v0=gull_env.TABLE1_V0_MPS)
-    return {"best_fit": list(r.best_fit), "best_J": r.best_J.hex(), "counts": r.pattern_counts(),
-            "J_and_final_state": _digest(r.J, r.final_state, r.pattern_code)}
+    return {
+        "best_fit": list(r.best_fit),
+        "best_J": r.best_J.hex(),
+        "counts": r.pattern_counts(),
+        "J_and_final_state": _digest(r.J, r.final_state, r.pattern_code),
+    }
 
 
 def evaluation_table() -> str:
@@ -107,8 +129,14 @@ def evaluation_table() -> str:
     from agents.evaluation import evaluate
 
     with tempfile.TemporaryDirectory() as d:
-        evaluate(d, ("seagull", "ppo", "sac", "glide", "flare"), ("nominal", "randomized", "windy"), 20,
-                 progress=False, figures=False)
+        evaluate(
+            d,
+            ("seagull", "ppo", "sac", "glide", "flare"),
+            ("nominal", "randomized", "windy"),
+            20,
+            progress=False,
+            figures=False,
+        )
         return (Path(d) / "evaluation.md").read_text()
 
 

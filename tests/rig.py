@@ -92,10 +92,18 @@ class Rig:
         """World corners (n, 3) [m] of the paper's checkerboard at 8 poses spread over the flight volume."""
         corners = checkerboard_corners()
         pts = []
-        for k, (xp, z, depth, yaw) in enumerate([
-            (-0.3, 2.0, -1.0, 20), (0.8, 1.1, 0.8, -25), (1.9, 1.8, 0.0, 30), (2.9, 0.9, -0.8, -15),
-            (3.9, 1.9, 1.0, 25), (4.8, 1.0, -0.5, -30), (5.8, 1.7, 0.6, 15), (6.7, 1.1, 0.0, -20),
-        ]):
+        for _k, (xp, z, depth, yaw) in enumerate(
+            [
+                (-0.3, 2.0, -1.0, 20),
+                (0.8, 1.1, 0.8, -25),
+                (1.9, 1.8, 0.0, 30),
+                (2.9, 0.9, -0.8, -15),
+                (3.9, 1.9, 1.0, 25),
+                (4.8, 1.0, -0.5, -30),
+                (5.8, 1.7, 0.6, 15),
+                (6.7, 1.1, 0.0, -20),
+            ]
+        ):
             c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
             Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
             # board x along the flight, its normal along +lateral (away from the cameras), rows level
@@ -109,8 +117,15 @@ class Rig:
 def make_rig() -> Rig:
     ref = load_reference_flight()
     dt_sim = 1.0 / (FPS * STEPS_PER_FRAME)
-    traj = simulate(ref.alpha_at, PaperCoefficients(2.25, 1.25), v0=(5.3, -0.2),
-                    duration=(N_FRAMES - 1) / FPS, dt=dt_sim, x0=float(ref.x[0]), z0=float(ref.z[0]))
+    traj = simulate(
+        ref.alpha_at,
+        PaperCoefficients(2.25, 1.25),
+        v0=(5.3, -0.2),
+        duration=(N_FRAMES - 1) / FPS,
+        dt=dt_sim,
+        x0=float(ref.x[0]),
+        z0=float(ref.z[0]),
+    )
     sel = slice(None, None, STEPS_PER_FRAME)
     t, xp, z, vx, vz = traj.t[sel], traj.x[sel], traj.z[sel], traj.vx[sel], traj.vz[sel]
     assert t.size == N_FRAMES
@@ -120,11 +135,26 @@ def make_rig() -> Rig:
     cx, cz = HALF_CHORD_M * np.cos(theta), HALF_CHORD_M * np.sin(theta)
     points = np.stack([to_world(xp, z), to_world(xp + cx, z + cz), to_world(xp - cx, z - cz)])
     middle = to_world(0.5 * (xp.min() + xp.max()), 0.5 * (z.min() + z.max()))
-    centres = np.stack([middle - 10.0 * lateral() + s * 2.5 * heading() + np.array([0.0, 0.0, 0.6])
-                        for s in (-1.0, 1.0)])
+    centres = np.stack(
+        [middle - 10.0 * lateral() + s * 2.5 * heading() + np.array([0.0, 0.0, 0.6]) for s in (-1.0, 1.0)]
+    )
     L = np.stack([matrix_to_dlt(look_at(c, middle)) for c in centres])
-    rig = Rig(L=L, centres=centres, t=t, xp=xp, z=z, vx=vx, vz=vz, alpha=alpha, phi=phi, theta=theta,
-              points=points, dt_sim=dt_sim)
+    rig = Rig(
+        L=L,
+        centres=centres,
+        t=t,
+        xp=xp,
+        z=z,
+        vx=vx,
+        vz=vz,
+        alpha=alpha,
+        phi=phi,
+        theta=theta,
+        points=points,
+        dt_sim=dt_sim,
+    )
     for uv in (rig.project(points), rig.project(rig.calibration_object())):
-        assert np.all((uv[..., 0] > 0) & (uv[..., 0] < WIDTH_PX) & (uv[..., 1] > 0) & (uv[..., 1] < HEIGHT_PX))
+        assert np.all(
+            (uv[..., 0] > 0) & (uv[..., 0] < WIDTH_PX) & (uv[..., 1] > 0) & (uv[..., 1] < HEIGHT_PX)
+        )
     return rig

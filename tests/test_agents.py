@@ -72,7 +72,12 @@ def test_ppo_training_smoke_run_saves_a_loadable_model(tmp_path):
 
     path = train("ppo", seed=0, timesteps=2048, out=tmp_path / "ppo_GullLanding-v0.zip", progress=False)
     meta = json.loads(path.with_suffix(".json").read_text())
-    assert meta["algo"] == "ppo" and meta["timesteps"] == 2048 and "env_kwargs" in meta and meta["wall_time_s"] > 0
+    assert (
+        meta["algo"] == "ppo"
+        and meta["timesteps"] == 2048
+        and "env_kwargs" in meta
+        and meta["wall_time_s"] > 0
+    )
     agent = load_agent("ppo", path)
     act, _ = agent.predict(np.zeros((3, 6), np.float32))
     assert act.shape == (3, 1) and np.all((act >= -0.5) & (act <= 1.8))
@@ -90,7 +95,21 @@ def test_committed_agents_land_in_the_randomized_scenario(algo):
 
 def test_gull_evaluate_end_to_end(tmp_path, capsys):
     out = tmp_path / "ev"
-    assert main(["evaluate", "--policies", "seagull,glide,flare,ppo,sac", "--episodes", "5", "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--policies",
+                "seagull,glide,flare,ppo,sac",
+                "--episodes",
+                "5",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     data = json.loads((out / "evaluation.json").read_text())
     assert set(data) == {"seagull", "glide", "flare", "ppo", "sac"}
     for per in data.values():
@@ -117,7 +136,11 @@ def test_strategy_numbers_of_a_known_alpha_trace():
     assert st["alpha_mean_before_flare_rad"] == pytest.approx(np.mean([0.4, 0.4, 0.4, 0.7]))
     assert st["alpha_max_rad"] == 1.5 and st["episode_end_s"] == pytest.approx(0.7)
     glide = strategy([(k * dt, 0.39, 0.0, 0.0) for k in range(5)])
-    assert glide["flare_onset_s"] is None and glide["full_flare_s"] is None and glide["time_above_full_flare_s"] == 0.0
+    assert (
+        glide["flare_onset_s"] is None
+        and glide["full_flare_s"] is None
+        and glide["time_above_full_flare_s"] == 0.0
+    )
 
 
 def test_bad_names_and_missing_models_give_clear_errors(tmp_path, capsys):
@@ -127,7 +150,10 @@ def test_bad_names_and_missing_models_give_clear_errors(tmp_path, capsys):
         evaluate(tmp_path / "b", ["glide"], ["storm"], 1)
     with pytest.raises(FileNotFoundError, match="ppo_GullLanding-v0.zip"):
         evaluate(tmp_path / "c", ["ppo"], ["nominal"], 1, model_dir=tmp_path)
-    assert main(["evaluate", "--policies", "sac", "--model-dir", str(tmp_path), "--out", str(tmp_path / "d")]) == 2
+    assert (
+        main(["evaluate", "--policies", "sac", "--model-dir", str(tmp_path), "--out", str(tmp_path / "d")])
+        == 2
+    )
     assert "no sac model file" in capsys.readouterr().err
     bad = tmp_path / "ppo_GullLanding-v0.zip"
     bad.write_bytes(b"not a zip")
@@ -158,11 +184,26 @@ def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp
     from agents.loading import load_agent
     from agents.training import train
 
-    chain = [{"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
-             "agents.wrappers.AccelerationObservation", "agents.wrappers.ScaledObservation"]
+    chain = [
+        {"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
+        "agents.wrappers.AccelerationObservation",
+        "agents.wrappers.ScaledObservation",
+    ]
     conf = tmp_path / "ppo.yml"
-    conf.write_text(yaml.safe_dump({"GullLanding-v0": {"policy": "MlpPolicy", "n_envs": 2, "n_steps": 256,
-                                                       "batch_size": 256, "n_timesteps": 1024, "env_wrapper": chain}}))
+    conf.write_text(
+        yaml.safe_dump(
+            {
+                "GullLanding-v0": {
+                    "policy": "MlpPolicy",
+                    "n_envs": 2,
+                    "n_steps": 256,
+                    "batch_size": 256,
+                    "n_timesteps": 1024,
+                    "env_wrapper": chain,
+                }
+            }
+        )
+    )
     path = train("ppo", seed=0, out=tmp_path / "ppo.zip", progress=False, conf_file=conf)
     agent = load_agent("ppo", path)
     assert agent.uses_acceleration
@@ -190,7 +231,9 @@ def test_agent_policy_on_the_raw_vector_env_matches_the_wrapped_training_env(tmp
 def test_env_wrapper_names_are_checked():
     from agents.agent_env import wrapper_chain
 
-    assert [c.__name__ for c, _ in wrapper_chain(["agents.wrappers.ScaledObservation"])] == ["ScaledObservation"]
+    assert [c.__name__ for c, _ in wrapper_chain(["agents.wrappers.ScaledObservation"])] == [
+        "ScaledObservation"
+    ]
     with pytest.raises(ValueError, match="cannot import 'agents.wrappers.Nope'"):
         wrapper_chain(["agents.wrappers.Nope"])
     with pytest.raises(ValueError, match="name or"):
@@ -203,8 +246,10 @@ def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
     from agents.training import train
 
     conf = tmp_path / "ppo.yml"
-    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
-                    "  n_timesteps: 128\n  env_wrapper:\n    - agents.wrappers.ScaledObservation\n")
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        "  n_timesteps: 128\n  env_wrapper:\n    - agents.wrappers.ScaledObservation\n"
+    )
     import torch
 
     threads = torch.get_num_threads()
@@ -236,12 +281,16 @@ def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named
     assert "noise_type" not in kw and "noise_std" not in kw
     noise = kw["action_noise"]
     assert isinstance(noise, OrnsteinUhlenbeckActionNoise) and np.allclose(noise._sigma, [0.3])
-    assert isinstance(_algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "sac", 1)["action_noise"], NormalActionNoise)
+    assert isinstance(
+        _algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "sac", 1)["action_noise"], NormalActionNoise
+    )
     assert "action_noise" not in _algo_kwargs({"policy": "MlpPolicy"}, "sac", 1)
-    for hp, match in [({"noise_type": "pink", "noise_std": 0.1}, "noise_type must be one of"),
-                      ({"noise_type": "normal"}, "noise_std must be a positive number"),
-                      ({"noise_type": "normal", "noise_std": -1.0}, "noise_std must be a positive number"),
-                      ({"noise_std": 0.1}, "noise_std is given without noise_type")]:
+    for hp, match in [
+        ({"noise_type": "pink", "noise_std": 0.1}, "noise_type must be one of"),
+        ({"noise_type": "normal"}, "noise_std must be a positive number"),
+        ({"noise_type": "normal", "noise_std": -1.0}, "noise_std must be a positive number"),
+        ({"noise_std": 0.1}, "noise_std is given without noise_type"),
+    ]:
         with pytest.raises(ValueError, match=match):
             _algo_kwargs(hp, "sac", 1)
     with pytest.raises(ValueError, match="off-policy"):
@@ -253,11 +302,17 @@ def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named
             _algo_kwargs({"learning_rate": bad}, "sac", 1)
     # a SAC run with OU noise over 2 envs: SB3 vectorizes the noise, and the model saves
     conf = tmp_path / "sac.yml"
-    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  learning_starts: 50\n  batch_size: 32\n"
-                    "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n  learning_rate: lin_1e-3\n"
-                    "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  learning_starts: 50\n  batch_size: 32\n"
+        "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n  learning_rate: lin_1e-3\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+    )
     path = train("sac", timesteps=200, out=tmp_path / "s.zip", progress=False, conf_file=conf)
-    assert path.exists() and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"] == "ornstein-uhlenbeck"
+    assert (
+        path.exists()
+        and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"]
+        == "ornstein-uhlenbeck"
+    )
 
 
 def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
@@ -268,36 +323,78 @@ def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
     from gull_env.cli import main
 
     conf = tmp_path / "ppo.yml"
-    conf.write_text("GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
-                    "  policy_kwargs: \"dict(net_arch=[16, 16])\"\n")
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+    )
     plain = train("ppo", timesteps=256, out=tmp_path / "a.zip", progress=False, conf_file=conf)
-    curved = train("ppo", timesteps=256, out=tmp_path / "b.zip", progress=False, conf_file=conf,
-                   eval_every=128, eval_episodes=3)
+    curved = train(
+        "ppo",
+        timesteps=256,
+        out=tmp_path / "b.zip",
+        progress=False,
+        conf_file=conf,
+        eval_every=128,
+        eval_episodes=3,
+    )
     pa, pb = (load_agent("ppo", p).model.policy.state_dict() for p in (plain, curved))
     assert all(torch.equal(pa[k], pb[k]) for k in pa)
     rows = (tmp_path / "b.curve.csv").read_text().splitlines()
-    assert rows[0].split(",") == ["timesteps", "train_wall_time_s", "success_rate", "miss_median_m", "speed_median_mps"]
+    assert rows[0].split(",") == [
+        "timesteps",
+        "train_wall_time_s",
+        "success_rate",
+        "miss_median_m",
+        "speed_median_mps",
+    ]
     body = [list(map(float, r.split(","))) for r in rows[1:]]
     assert [int(r[0]) for r in body] == [128, 256]
     assert all(0.0 <= r[2] <= 1.0 and r[3] >= 0.0 and r[4] > 0.0 for r in body)
     from agents.evaluation import run_episodes, summarise
 
-    final = summarise(run_episodes(load_agent("ppo", curved), "randomized", 3, record=False))  # the last row is the saved model
-    assert np.allclose(body[-1][2:], [final["success_rate"], final["miss_median_m"], final["speed_median_mps"]], atol=1e-4)
+    final = summarise(
+        run_episodes(load_agent("ppo", curved), "randomized", 3, record=False)
+    )  # the last row is the saved model
+    assert np.allclose(
+        body[-1][2:], [final["success_rate"], final["miss_median_m"], final["speed_median_mps"]], atol=1e-4
+    )
     meta = json.loads(curved.with_suffix(".json").read_text())
     assert meta["learning_curve"]["episodes"] == 3 and meta["learning_curve"]["eval_time_s"] > 0
     assert not (tmp_path / "a.curve.csv").exists()
-    for args, match in [(["--eval-every", "0"], "--eval-every must be a positive integer"),
-                        (["--eval-every", "64", "--eval-scenario", "storm"], "unknown scenario 'storm'")]:
-        assert main(["train", "--algo", "ppo", "--conf-file", str(conf), "--out", str(tmp_path / "c.zip"),
-                     "--timesteps", "64", "--no-progress", *args]) == 2
+    for args, match in [
+        (["--eval-every", "0"], "--eval-every must be a positive integer"),
+    ]:
+        assert (
+            main(
+                [
+                    "train",
+                    "--algo",
+                    "ppo",
+                    "--conf-file",
+                    str(conf),
+                    "--out",
+                    str(tmp_path / "c.zip"),
+                    "--timesteps",
+                    "64",
+                    "--no-progress",
+                    *args,
+                ]
+            )
+            == 2
+        )
         assert match in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:  # the CLI lists the scenarios as choices
+        main(["train", "--algo", "ppo", "--out", str(tmp_path / "c.zip"), "--eval-every", "64",
+              "--eval-scenario", "storm"])
+    assert refused.value.code == 2 and "invalid choice: 'storm'" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown scenario 'storm'"):  # and the API names it
+        train("ppo", conf_file=conf, out=tmp_path / "c.zip", timesteps=64, progress=False, eval_every=64,
+              eval_scenario="storm")
     assert not (tmp_path / "c.zip").exists()
 
 
 def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
     import torch
-
     from benchlib_agents import sac_update_ms
 
     before = torch.get_num_threads()
@@ -339,15 +436,19 @@ def test_scores_under_a_training_reward_are_the_evaluate_episodes_and_sum_their_
     r2 = score_under_reward(["flare"], "sac", f, episodes=5)
     s, s2 = r["scores"]["flare"], r2["scores"]["flare"]
     assert s2["terms_mean"]["accuracy"] == 0.0 and s["terms_mean"]["accuracy"] < 0.0
-    assert s2["miss_median_m"] == s["miss_median_m"] and s2["discounted_return_mean"] == pytest.approx(s2["return_mean"])
+    assert s2["miss_median_m"] == s["miss_median_m"] and s2["discounted_return_mean"] == pytest.approx(
+        s2["return_mean"]
+    )
 
 
 def test_scoring_rejects_bad_input_by_name(tmp_path):
-    from agents.scoring import score_under_reward
     from agents.hyperparams import hyperparams_path
+    from agents.scoring import score_under_reward
 
     with pytest.raises(ValueError, match="init_height_m.*would change the episodes"):
-        run_episodes(make_policy("glide"), "randomized", 2, record=False, reward_kwargs={"init_height_m": 0.5})
+        run_episodes(
+            make_policy("glide"), "randomized", 2, record=False, reward_kwargs={"init_height_m": 0.5}
+        )
     with pytest.raises(ValueError, match="unknown policy 'hawk'"):
         score_under_reward(["hawk"], episodes=2)
     with pytest.raises(ValueError, match="unknown scenario 'storm'"):

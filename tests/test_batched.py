@@ -2,14 +2,22 @@ import numpy as np
 import pytest
 from stable_baselines3.common.env_util import make_vec_env
 
+from agents.agent_env import make_agent_env
 from agents.sb3_vec_env import BatchedAgentVecEnv, batchable
 from agents.scenarios import SCENARIOS
-from agents.agent_env import make_agent_env
 
 
-@pytest.mark.parametrize("wrappers", [None, [{"gymnasium.wrappers.RescaleAction": {"min_action": -1, "max_action": 1}},
-                                              "agents.wrappers.AccelerationObservation",
-                                              "agents.wrappers.ScaledObservation"]])
+@pytest.mark.parametrize(
+    "wrappers",
+    [
+        None,
+        [
+            {"gymnasium.wrappers.RescaleAction": {"min_action": -1, "max_action": 1}},
+            "agents.wrappers.AccelerationObservation",
+            "agents.wrappers.ScaledObservation",
+        ],
+    ],
+)
 def test_batched_vec_env_gives_the_dummy_vec_env_episodes(wrappers):
     """Observations, rewards, dones, truncation flags and terminal observations, bit for bit."""
     kw = SCENARIOS["windy"]  # random starts, wind offsets and turbulence: every draw must line up

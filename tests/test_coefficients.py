@@ -39,7 +39,9 @@ def test_continuous_and_finite_everywhere(model):
     assert np.all(np.isfinite(cl)) and np.all(np.isfinite(cd))
     step = a[1] - a[0]
     # steepest slope [1/rad]: C_l_max / alpha_s for the paper model, 2 for the flat plate
-    slope = max(getattr(model, "cl_max", 0.0) / (math.pi / 8), getattr(model, "cd_max", 0.0) / (math.pi / 2), 2.0)
+    slope = max(
+        getattr(model, "cl_max", 0.0) / (math.pi / 8), getattr(model, "cd_max", 0.0) / (math.pi / 2), 2.0
+    )
     assert np.max(np.abs(np.diff(cl))) <= 1.001 * slope * step
     assert np.max(np.abs(np.diff(cd))) <= 1.001 * slope * step
 

@@ -15,8 +15,14 @@ from gull_env import PaperCoefficients, load_reference_flight, simulate
 from gull_env.envs.layout import OUTCOMES, REWARD_TERMS, TOUCHDOWN_FIELDS
 
 FRAME = 1 / 59.94
-RANDOM = dict(init_speed_frac=0.1, init_height_m=0.2, init_path_angle_rad=math.radians(3), wind_random_mps=1.5,
-              turbulence="light", obs_noise_std=0.01)
+RANDOM = dict(
+    init_speed_frac=0.1,
+    init_height_m=0.2,
+    init_path_angle_rad=math.radians(3),
+    wind_random_mps=1.5,
+    turbulence="light",
+    obs_noise_std=0.01,
+)
 
 
 def run_episode(env, actions, seed=None, options=None):
@@ -66,8 +72,11 @@ def test_sb3_env_checker_passes_apart_from_action_scaling():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(gym.make("GullLanding-v0", **RANDOM).unwrapped, warn=True)
-    other = [str(w.message) for w in caught if "action space" not in str(w.message).lower()
-             and "symmetric and normalized" not in str(w.message)]
+    other = [
+        str(w.message)
+        for w in caught
+        if "action space" not in str(w.message).lower() and "symmetric and normalized" not in str(w.message)
+    ]
     assert other == []
 
 
@@ -77,7 +86,7 @@ def test_same_seed_gives_bitwise_identical_episode():
     a = run_episode(gym.make("GullLanding-v0", **RANDOM), actions, seed=7)
     b = run_episode(gym.make("GullLanding-v0", **RANDOM), actions, seed=7)
     assert len(a) == len(b)
-    for ra, rb in zip(a, b):
+    for ra, rb in zip(a, b, strict=True):
         assert ra[0].tobytes() == rb[0].tobytes() and ra[1:4] == rb[1:4] and ra[4] == rb[4]
     c = run_episode(gym.make("GullLanding-v0", **RANDOM), actions, seed=8)
     assert c[0][0].tobytes() != a[0][0].tobytes()
@@ -94,7 +103,9 @@ def test_randomness_comes_from_reset_not_init():
     quiet = gym.make("GullLanding-v0", **{**RANDOM, "obs_noise_std": 0.0})
     nominal, _ = quiet.reset(seed=11, options={"nominal": True})
     ref = load_reference_flight()
-    np.testing.assert_allclose(nominal[:4], [ref.x[0] - ref.x[-1], ref.z[0] - ref.z[-1], 5.3, -0.2], atol=1e-6)
+    np.testing.assert_allclose(
+        nominal[:4], [ref.x[0] - ref.x[-1], ref.z[0] - ref.z[-1], 5.3, -0.2], atol=1e-6
+    )
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -107,8 +118,17 @@ def test_randomness_comes_from_reset_not_init():
     seed=st.integers(0, 2**31 - 1),
 )
 def test_property_no_nan_and_observations_within_bounds(actions, wind, gust, turbulence, mode, seed):
-    env = gym.make("GullLanding-v0", wind_mps=wind, gust_mps=gust, turbulence=turbulence, action_mode=mode,
-                   init_speed_frac=0.1, init_height_m=0.2, init_path_angle_rad=0.05, obs_noise_std=0.05)
+    env = gym.make(
+        "GullLanding-v0",
+        wind_mps=wind,
+        gust_mps=gust,
+        turbulence=turbulence,
+        action_mode=mode,
+        init_speed_frac=0.1,
+        init_height_m=0.2,
+        init_path_angle_rad=0.05,
+        obs_noise_std=0.05,
+    )
     space = env.observation_space
     for obs, r, term, trunc, info in run_episode(env, actions, seed=seed):
         assert np.all(np.isfinite(obs)) and math.isfinite(r)
@@ -163,7 +183,9 @@ def test_replayed_reference_trace_matches_simulate():
             env.step(np.array([flight.alpha_at((k + offset) * FRAME)], np.float32))
             t = (k + 1) * FRAME
             s = env.state_dict
-            worst = max(worst, math.hypot(s["x_m"] - np.interp(t, tr.t, tr.x), s["z_m"] - np.interp(t, tr.t, tr.z)))
+            worst = max(
+                worst, math.hypot(s["x_m"] - np.interp(t, tr.t, tr.x), s["z_m"] - np.interp(t, tr.t, tr.z))
+            )
         assert worst < tol, (offset, worst)
 
 
@@ -202,7 +224,9 @@ def test_touchdown_speed_is_counted_from_its_reference():
     xb, zb = ref.landing_point
     start = {"state": (xb - 0.5, zb, 6.0, 0.0)}
     base = _episode_end(options=start, reward_weights={"touchdown_speed": 2.0})[4]
-    shifted = _episode_end(options=start, reward_weights={"touchdown_speed": 2.0}, touchdown_speed_ref_mps=4.5)[4]
+    shifted = _episode_end(
+        options=start, reward_weights={"touchdown_speed": 2.0}, touchdown_speed_ref_mps=4.5
+    )[4]
     speed = base["touchdown"]["speed_mps"]
     assert base["reward_terms"]["touchdown_speed"] == pytest.approx(-2.0 * speed)
     assert shifted["reward_terms"]["touchdown_speed"] == pytest.approx(-2.0 * (speed - 4.5))
@@ -275,11 +299,19 @@ def test_alpha_rate_mode_and_wing_lag():
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [({"cl_max": -1}, "cl_max"), ({"action_mode": "thrust"}, "action_mode"), ({"substeps": 0}, "substeps"),
-     ({"turbulence": "storm"}, "turbulence"), ({"wind_mps": (1.0,)}, "wind_mps"), ({"bogus": 1}, "bogus"),
-     ({"coefficients": "wing"}, "coefficients"), ({"reward_weights": {"speed": 1.0}}, "reward_weights"),
-     ({"buoy_m": (5.0, -1.0)}, "buoy"), ({"obs_noise_std": -0.1}, "obs_noise_std"),
-     ({"wing_lag_s": 0.1, "action_mode": "alpha_rate"}, "wing_lag_s")],
+    [
+        ({"cl_max": -1}, "cl_max"),
+        ({"action_mode": "thrust"}, "action_mode"),
+        ({"substeps": 0}, "substeps"),
+        ({"turbulence": "storm"}, "turbulence"),
+        ({"wind_mps": (1.0,)}, "wind_mps"),
+        ({"bogus": 1}, "bogus"),
+        ({"coefficients": "wing"}, "coefficients"),
+        ({"reward_weights": {"speed": 1.0}}, "reward_weights"),
+        ({"buoy_m": (5.0, -1.0)}, "buoy"),
+        ({"obs_noise_std": -0.1}, "obs_noise_std"),
+        ({"wing_lag_s": 0.1, "action_mode": "alpha_rate"}, "wing_lag_s"),
+    ],
 )
 def test_bad_keyword_values_name_the_argument(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -287,7 +319,9 @@ def test_bad_keyword_values_name_the_argument(kwargs, name):
 
 
 def test_reset_options_override_start_and_buoy_and_nominal_ignores_randomisation():
-    env = gym.make("GullLanding-v0", **{**RANDOM, "obs_noise_std": 0.0})  # sensor noise still applies to nominal
+    env = gym.make(
+        "GullLanding-v0", **{**RANDOM, "obs_noise_std": 0.0}
+    )  # sensor noise still applies to nominal
     a, _ = env.reset(seed=1, options={"nominal": True})
     b, _ = env.reset(seed=2, options={"nominal": True})
     assert a.tobytes() == b.tobytes()
@@ -299,7 +333,11 @@ def test_reset_options_override_start_and_buoy_and_nominal_ignores_randomisation
 
 def test_flat_plate_and_wind_change_the_flight():
     ends = {}
-    for name, kw in {"paper": {}, "flat": {"coefficients": "flat_plate"}, "headwind": {"wind_mps": (-1.5, 0.0)}}.items():
+    for name, kw in {
+        "paper": {},
+        "flat": {"coefficients": "flat_plate"},
+        "headwind": {"wind_mps": (-1.5, 0.0)},
+    }.items():
         env = gym.make("GullLanding-v0", time_limit_s=0.5, buoy_m=(15.0, 0.5), **kw)
         run = run_episode(env, [0.39] * 100, options={"nominal": True})
         ends[name] = run[-1][0]

@@ -30,7 +30,9 @@ def test_loads_user_flight_in_reference_schema(tmp_path):
 
 
 def test_extra_columns_and_any_order_are_accepted(tmp_path):
-    text = "alpha,z,x,t,phi,theta,note\n" + "\n".join(f"0.3,{1 - i * 0.01},{i * 0.5},{i * 0.1},0,0.3,{i}" for i in range(5))
+    text = "alpha,z,x,t,phi,theta,note\n" + "\n".join(
+        f"0.3,{1 - i * 0.01},{i * 0.5},{i * 0.1},0,0.3,{i}" for i in range(5)
+    )
     f = load_flight(write(tmp_path, text))
     assert f.t[-1] == pytest.approx(0.4) and f.z[1] == pytest.approx(0.99)
 

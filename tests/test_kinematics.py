@@ -9,9 +9,21 @@ from rig import FPS, NOISE_PX, look_at, make_rig
 
 from gull_env.core.coefficients import wrap_angle
 from gull_env.field import (
-    FLAT_BOARD, PAPER_SQUARE_M, VERTICAL_BOARD, calibrate_checkerboard, checkerboard_corners, dlt_calibrate,
-    dlt_project, flight_angles, flip_dlt_y, matrix_to_dlt, reconstruct_flight, smooth, to_vertical_plane,
-    triangulate, wrap_to_pi,
+    FLAT_BOARD,
+    PAPER_SQUARE_M,
+    VERTICAL_BOARD,
+    calibrate_checkerboard,
+    checkerboard_corners,
+    dlt_calibrate,
+    dlt_project,
+    flight_angles,
+    flip_dlt_y,
+    matrix_to_dlt,
+    reconstruct_flight,
+    smooth,
+    to_vertical_plane,
+    triangulate,
+    wrap_to_pi,
 )
 
 DEG = math.pi / 180
@@ -215,7 +227,9 @@ def chord(root, wing_deg, heading_deg=0.0, half=0.1):
 @pytest.mark.parametrize("theta_method", ["spline", "raw"])
 def test_level_wing_in_level_flight(phi_method, theta_method):
     t, root = straight_flight()
-    theta, phi, alpha = flight_angles(t, root, *chord(root, 0.0), phi_method=phi_method, theta_method=theta_method)
+    theta, phi, alpha = flight_angles(
+        t, root, *chord(root, 0.0), phi_method=phi_method, theta_method=theta_method
+    )
     np.testing.assert_allclose(np.c_[theta, phi, alpha], 0.0, atol=1e-9)
 
 
@@ -343,8 +357,8 @@ def test_board_rotations_make_z_vertical():
     for B in (VERTICAL_BOARD, FLAT_BOARD):
         np.testing.assert_allclose(B @ B.T, np.eye(3), atol=1e-15)
         assert np.linalg.det(B) == pytest.approx(1.0)
-    assert VERTICAL_BOARD @ [0.0, 1.0, 0.0] == pytest.approx([0.0, 0.0, -1.0])  # down the board is down
-    assert FLAT_BOARD @ [0.0, 0.0, 1.0] == pytest.approx([0.0, 0.0, -1.0])  # into a face-up board is down
+    assert pytest.approx([0.0, 0.0, -1.0]) == VERTICAL_BOARD @ [0.0, 1.0, 0.0]  # down the board is down
+    assert pytest.approx([0.0, 0.0, -1.0]) == FLAT_BOARD @ [0.0, 0.0, 1.0]  # into a face-up board is down
 
 
 def test_checkerboard_calibration_without_opencv_says_how_to_install(monkeypatch):

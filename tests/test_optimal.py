@@ -12,14 +12,21 @@ def test_alpha_program_interpolates_and_holds():
     knots = np.array([0.0, 1.0, 2.0])
     values = np.array([[0.0, 1.0], [1.0, 1.0], [0.5, 0.0]])
     a = alpha_program(knots, values, np.array([0.5, 3.0]))
-    assert a[0] == pytest.approx(0.5) and a[1] == pytest.approx(0.0)  # linear inside, held after the last knot
+    assert a[0] == pytest.approx(0.5) and a[1] == pytest.approx(
+        0.0
+    )  # linear inside, held after the last knot
 
 
 def test_programs_fly_the_evaluation_episode_of_their_seed():
     """A constant program in run_programs is the glide policy's episode of the same seed."""
     kw = scenario_kwargs("windy")
     seed = SCENARIO_SEEDS["windy"] + 3
-    out = run_programs(GullLandingVectorEnv(num_envs=2, **kw), [0.0, 1.0], np.full((2, 2), float(np.float32(np.pi / 8))), seed)  # the policy acts in float32
+    out = run_programs(
+        GullLandingVectorEnv(num_envs=2, **kw),
+        [0.0, 1.0],
+        np.full((2, 2), float(np.float32(np.pi / 8))),
+        seed,
+    )  # the policy acts in float32
     ref = run_episodes(GlidePolicy(), "windy", 4, record=False)
     for i in range(2):  # both columns replay the same seeded episode
         assert out["outcome"][i] == ref["outcome"][3]
@@ -30,7 +37,11 @@ def test_programs_fly_the_evaluation_episode_of_their_seed():
 
 def test_best_open_loop_finds_a_landing_from_the_nominal_start():
     r = best_open_loop({}, None, {"nominal": True}, n_knots=4, span_s=1.6, popsize=8, maxiter=15)
-    assert r["outcome"] == "landed" and r["miss_distance_m"] <= 0.2 and r["cost"] == pytest.approx(r["speed_mps"])
+    assert (
+        r["outcome"] == "landed"
+        and r["miss_distance_m"] <= 0.2
+        and r["cost"] == pytest.approx(r["speed_mps"])
+    )
     with pytest.raises(ValueError, match="popsize"):
         best_open_loop({}, popsize=0)
 
@@ -39,11 +50,16 @@ def test_open_loop_bound_summarises_episodes_and_keeps_user_files(tmp_path):
     from agents.feasibility import open_loop_bound, write_bound
 
     r = open_loop_bound("windy", 2, progress=False, n_knots=3, popsize=3, maxiter=2)
-    assert r["n_episodes"] == 2 and [e["seed"] for e in r["episodes"]] == [SCENARIO_SEEDS["windy"], SCENARIO_SEEDS["windy"] + 1]
+    assert r["n_episodes"] == 2 and [e["seed"] for e in r["episodes"]] == [
+        SCENARIO_SEEDS["windy"],
+        SCENARIO_SEEDS["windy"] + 1,
+    ]
     assert 0.0 <= r["success_rate"] <= r["landed_rate"] <= 1.0  # success implies landed
     venv = GullLandingVectorEnv(num_envs=2, **scenario_kwargs("windy"))
     venv.reset(seed=SCENARIO_SEEDS["windy"])  # the offsets the evaluation episodes fly in
-    assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(venv._batch.offset[:, 0].tolist(), abs=1e-12)
+    assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(
+        venv._batch.offset[:, 0].tolist(), abs=1e-12
+    )
     path = write_bound(r, tmp_path / "b.json")
     with pytest.raises(FileExistsError, match="--force"):
         write_bound(r, path)

@@ -2,9 +2,8 @@
 
 import json
 
-import pytest
-
 import pins
+import pytest
 
 RECORDED = json.loads(pins.PINS_PATH.read_text())
 
@@ -20,7 +19,10 @@ def test_vector_env_steps_are_bit_identical(case):
 
 
 def test_parallel_vector_env_steps_are_bit_identical():
-    assert pins.vector_env_steps(pins.ENV_CASES["windy"], n_envs=300, n_steps=200) == RECORDED["vector_env_parallel"]
+    assert (
+        pins.vector_env_steps(pins.ENV_CASES["windy"], n_envs=300, n_steps=200)
+        == RECORDED["vector_env_parallel"]
+    )
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])

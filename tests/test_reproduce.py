@@ -39,7 +39,9 @@ def test_reproduce_on_a_user_flight(tmp_path):
     from gull_env.core.flight import Flight
 
     ref = load_reference_flight()
-    mine = Flight(t=ref.t, x=ref.x, z=ref.z, theta=ref.theta, phi=ref.phi, alpha=ref.alpha, comments=("user test",))
+    mine = Flight(
+        t=ref.t, x=ref.x, z=ref.z, theta=ref.theta, phi=ref.phi, alpha=ref.alpha, comments=("user test",)
+    )
     path = save_flight(tmp_path / "mine.csv", mine)
     assert main(["reproduce", "--flight", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
     s = json.loads((tmp_path / "o" / "summary.json").read_text())

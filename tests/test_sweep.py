@@ -72,10 +72,17 @@ def test_sweep_agrees_with_simulate_and_brute_force_cost(reference_sweep):
     flight = load_reference_flight()
     for i, j in [(9, 5), (20, 20), (36, 20), (4, 20)]:
         cl, cd = reference_sweep.cl_max[i], reference_sweep.cd_max[j]
-        tr = simulate(flight.alpha_at, PaperCoefficients(cl, cd), v0=(5.3, -0.2), x0=flight.x[0], z0=flight.z[0])
+        tr = simulate(
+            flight.alpha_at, PaperCoefficients(cl, cd), v0=(5.3, -0.2), x0=flight.x[0], z0=flight.z[0]
+        )
         assert reference_sweep.J[i, j] == pytest.approx(brute_cost(tr.x, tr.z, flight.x, flight.z), rel=1e-9)
         assert reference_sweep.pattern_code[i, j] == classify(tr.vx, tr.vz)
-        np.testing.assert_allclose(reference_sweep.final_state[i, j], [tr.x[-1], tr.z[-1], tr.vx[-1], tr.vz[-1]], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            reference_sweep.final_state[i, j],
+            [tr.x[-1], tr.z[-1], tr.vx[-1], tr.vz[-1]],
+            rtol=1e-12,
+            atol=1e-12,
+        )
 
 
 def test_sweep_rejects_bad_grid():

@@ -28,7 +28,9 @@ def field(rig, tmp_path_factory):
     d = tmp_path_factory.mktemp("field")
     obj = rig.calibration_object()
     rng = np.random.default_rng(21)
-    Ls = np.array([dlt_calibrate(obj, uv + NOISE_PX * rng.standard_normal(uv.shape))[0] for uv in rig.project(obj)])
+    Ls = np.array(
+        [dlt_calibrate(obj, uv + NOISE_PX * rng.standard_normal(uv.shape))[0] for uv in rig.project(obj)]
+    )
     write_dlt_coefficients(d / "coefs.csv", Ls)
     uvs = rig.tracks(noise_px=NOISE_PX, seed=22)[:, :, list(ORDER)]  # (cam, frame, point, 2)
     frames = np.arange(100, 100 + N_FRAMES)  # UMATracker frame numbers need not start at 0
@@ -39,8 +41,24 @@ def field(rig, tmp_path_factory):
 
 
 def track(d, out, *extra):
-    return main(["track", "--cam1", str(d / "A-position.csv"), "--cam2", str(d / "B-position.csv"),
-                 "--dlt", str(d / "coefs.csv"), "--fps", str(FPS), "--out", str(out), "--points", "1,2,0", *extra])
+    return main(
+        [
+            "track",
+            "--cam1",
+            str(d / "A-position.csv"),
+            "--cam2",
+            str(d / "B-position.csv"),
+            "--dlt",
+            str(d / "coefs.csv"),
+            "--fps",
+            str(FPS),
+            "--out",
+            str(out),
+            "--points",
+            "1,2,0",
+            *extra,
+        ]
+    )
 
 
 def test_gull_track_end_to_end(rig, field, tmp_path, capsys):
@@ -58,13 +76,22 @@ def test_gull_track_end_to_end(rig, field, tmp_path, capsys):
     assert np.abs(flight.z - rig.z).max() < 0.02
     alpha_rmse = math.sqrt(np.mean((flight.alpha - rig.alpha) ** 2))
     assert alpha_rmse <= math.radians(2.0), math.degrees(alpha_rmse)
-    assert np.hypot(*(np.array(flight.v0) - (rig.vx[0], rig.vz[0]))) < 0.15  # [m/s], biased by the spline's end
+    assert (
+        np.hypot(*(np.array(flight.v0) - (rig.vx[0], rig.vz[0]))) < 0.15
+    )  # [m/s], biased by the spline's end
 
     # Tolerances of the re-simulation against the synthetic truth, over the 1.5 s:
     # with Table 1's v0 (the truth's), 0.08 m in x' and z; with v0 from the frames, 0.20 m.
     for v0, tol in (((5.3, -0.2), 0.08), (flight.v0, 0.20)):
-        model = simulate(flight.alpha_at, PaperCoefficients(2.25, 1.25), v0=v0, x0=flight.x[0], z0=flight.z[0],
-                         duration=(N_FRAMES - 1) / FPS, dt=rig.dt_sim)
+        model = simulate(
+            flight.alpha_at,
+            PaperCoefficients(2.25, 1.25),
+            v0=v0,
+            x0=flight.x[0],
+            z0=flight.z[0],
+            duration=(N_FRAMES - 1) / FPS,
+            dt=rig.dt_sim,
+        )
         at_frames = slice(None, None, STEPS_PER_FRAME)
         assert np.abs(model.x[at_frames] - (rig.xp - rig.xp[0])).max() < tol
         assert np.abs(model.z[at_frames] - rig.z).max() < tol
@@ -97,8 +124,24 @@ def test_gull_track_from_dltdv_xypts_with_missing_frames(rig, field, tmp_path, c
     uvs[0, 40:42, 2] = np.nan  # camera 1 lost the leading edge (point 2) for 2 frames: bridged
     write_dltdv_xypts(tmp_path / "xypts.csv", uvs)
     out = tmp_path / "flight.csv"
-    assert main(["track", "--xypts", str(tmp_path / "xypts.csv"), "--dlt", str(d / "coefs.csv"), "--fps", str(FPS),
-                 "--out", str(out), "--points", "1,2,0"]) == 0
+    assert (
+        main(
+            [
+                "track",
+                "--xypts",
+                str(tmp_path / "xypts.csv"),
+                "--dlt",
+                str(d / "coefs.csv"),
+                "--fps",
+                str(FPS),
+                "--out",
+                str(out),
+                "--points",
+                "1,2,0",
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "root (point 1): 83/91 frames" in printed and "lead (point 2): 89/91 frames" in printed
     assert "usable frames: 83 of 91 (file frames 8..90" in printed
@@ -113,9 +156,28 @@ def test_top_left_dlt_coefficients(rig, field, tmp_path):
     top = np.stack([flip_dlt_y(L, 1080) for L in Ls])
     write_dlt_coefficients(tmp_path / "coefs_top.csv", top)
     out = tmp_path / "flight.csv"
-    assert main(["track", "--cam1", str(d / "A-position.csv"), "--cam2", str(d / "B-position.csv"),
-                 "--dlt", str(tmp_path / "coefs_top.csv"), "--dlt-y-origin", "top", "--fps", str(FPS),
-                 "--out", str(out), "--points", "1,2,0"]) == 0
+    assert (
+        main(
+            [
+                "track",
+                "--cam1",
+                str(d / "A-position.csv"),
+                "--cam2",
+                str(d / "B-position.csv"),
+                "--dlt",
+                str(tmp_path / "coefs_top.csv"),
+                "--dlt-y-origin",
+                "top",
+                "--fps",
+                str(FPS),
+                "--out",
+                str(out),
+                "--points",
+                "1,2,0",
+            ]
+        )
+        == 0
+    )
     ref = tmp_path / "ref.csv"
     assert track(d, ref) == 0
     np.testing.assert_allclose(load_flight(out).alpha, load_flight(ref).alpha, atol=1e-9)
@@ -129,16 +191,49 @@ def test_gull_track_errors(field, tmp_path, capsys):
     base = ["--dlt", str(d / "coefs.csv"), "--fps", str(FPS), "--out", str(out)]
     assert main(["track", "--cam1", str(d / "A-position.csv"), "--cam2", str(short), *base]) == 2
     err = capsys.readouterr().err
-    assert "A-position.csv: line 92: frame 190 is not in" in err and "mismatched frame counts: 91 vs 90" in err
-    assert main(["track", "--cam1", str(d / "A-position.csv"), "--cam2", str(d / "B-position.csv"), *base,
-                 "--points", "0,1,5"]) == 2
+    assert (
+        "A-position.csv: line 92: frame 190 is not in" in err and "mismatched frame counts: 91 vs 90" in err
+    )
+    assert (
+        main(
+            [
+                "track",
+                "--cam1",
+                str(d / "A-position.csv"),
+                "--cam2",
+                str(d / "B-position.csv"),
+                *base,
+                "--points",
+                "0,1,5",
+            ]
+        )
+        == 2
+    )
     assert "asks for point 5" in capsys.readouterr().err
     assert main(["track", "--cam1", str(d / "A-position.csv"), *base]) == 2
     assert "need --cam1 and --cam2" in capsys.readouterr().err
-    assert main(["track", "--cam1", str(d / "A-position.csv"), "--cam2", str(d / "B-position.csv"), "--dlt",
-                 str(d / "coefs.csv"), "--fps", "0", "--out", str(out)]) == 2
+    assert (
+        main(
+            [
+                "track",
+                "--cam1",
+                str(d / "A-position.csv"),
+                "--cam2",
+                str(d / "B-position.csv"),
+                "--dlt",
+                str(d / "coefs.csv"),
+                "--fps",
+                "0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
     assert "--fps must be a number > 0" in capsys.readouterr().err
-    assert main(["track", "--cam1", str(tmp_path / "none.csv"), "--cam2", str(d / "B-position.csv"), *base]) == 2
+    assert (
+        main(["track", "--cam1", str(tmp_path / "none.csv"), "--cam2", str(d / "B-position.csv"), *base]) == 2
+    )
     assert "no such file" in capsys.readouterr().err
     assert not out.exists()
 

@@ -5,8 +5,14 @@ import pytest
 
 from gull_env.field import dlt_project
 from gull_env.field.track_files import (
-    check_same_frames, flip_y, read_dlt_coefficients, read_dltdv_xypts, read_umatracker, write_dlt_coefficients,
-    write_dltdv_xypts, write_umatracker,
+    check_same_frames,
+    flip_y,
+    read_dlt_coefficients,
+    read_dltdv_xypts,
+    read_umatracker,
+    write_dlt_coefficients,
+    write_dltdv_xypts,
+    write_umatracker,
 )
 
 UMA = """position,x0,y0,x1,y1
@@ -64,7 +70,10 @@ def test_umatracker_round_trip(tmp_path):
         ("position,x0,y0,x1\n0,1,2,3\n", r"line 1: header must be"),
         ("position,x1,y1\n0,1,2\n", r"line 1: header must be"),
         ("position,x0,y0\n0,1,2\n1,abc,3\n", r"line 3, column 'x0': 'abc' is not a number"),
-        ("position,x0,y0\n0,1,2\n\n1.5,1,3\n", r"line 4, column 'position': frame index '1.5' is not an integer"),
+        (
+            "position,x0,y0\n0,1,2\n\n1.5,1,3\n",
+            r"line 4, column 'position': frame index '1.5' is not an integer",
+        ),
         ("position,x0,y0\n0,1,2\n1,inf,3\n", r"line 3, column 'x0': 'inf' is not finite"),
         ("position,x0,y0\n0,1,2\n2,1,2\n1,1,2\n", r"line 4: frame 1 does not follow frame 2"),
         ("position,x0,y0\n0,1,2\n1,1\n", r"line 3 has 2 cells, the header has 3"),
@@ -82,12 +91,18 @@ def test_malformed_umatracker_names_file_and_line(tmp_path, text, message):
 def test_mismatched_frame_counts_between_cameras(tmp_path):
     a = read_umatracker(write(tmp_path, UMA, "A-position.csv"))
     b = read_umatracker(write(tmp_path, UMA + "3,1,2,3,4\n", "B-position.csv"))
-    expected = r"B-position.csv: line 5: frame 3 is not in .*A-position.csv \(mismatched frame counts: 4 vs 3\)"
+    expected = (
+        r"B-position.csv: line 5: frame 3 is not in .*A-position.csv \(mismatched frame counts: 4 vs 3\)"
+    )
     for order in ((a, b), (b, a)):  # whichever comes first, the longer file's extra line is named
         with pytest.raises(ValueError, match=expected):
             check_same_frames(*order)
-    shifted = read_umatracker(write(tmp_path, UMA.replace("\n1,", "\n5,").replace("\n2,", "\n6,"), "C-position.csv"))
-    with pytest.raises(ValueError, match=r"C-position.csv: line 3: frame 5, but line 3 of .*A-position.csv is frame 1"):
+    shifted = read_umatracker(
+        write(tmp_path, UMA.replace("\n1,", "\n5,").replace("\n2,", "\n6,"), "C-position.csv")
+    )
+    with pytest.raises(
+        ValueError, match=r"C-position.csv: line 3: frame 5, but line 3 of .*A-position.csv is frame 1"
+    ):
         check_same_frames(a, shifted)
     check_same_frames(a, a)  # same frames: fine
 
@@ -174,7 +189,10 @@ def test_dlt_coefficients_round_trip(tmp_path):
         ("\n".join(["1,2"] * 12) + "\n", r"line 12: more than 11 rows"),
         ("L,cam1\n" + "\n".join(["1,2"] * 11), r"line 1, camera 1: 'L' is not a number"),
         ("\n".join(["1,2"] * 5 + ["1"] + ["1,2"] * 5), r"line 6 has 1 cells, line 1 has 2"),
-        ("\n".join(["1,2"] * 5 + ["1,nan"] + ["1,2"] * 5), r"line 6, camera 2: coefficient 'nan' is not finite"),
+        (
+            "\n".join(["1,2"] * 5 + ["1,nan"] + ["1,2"] * 5),
+            r"line 6, camera 2: coefficient 'nan' is not finite",
+        ),
     ],
 )
 def test_malformed_dlt_coefficients_name_file_and_line(tmp_path, text, message):

@@ -6,8 +6,15 @@ from gymnasium.vector import AutoresetMode
 import gull_env  # noqa: F401
 from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 
-KW = dict(init_speed_frac=0.1, init_height_m=0.2, init_path_angle_rad=0.05, wind_random_mps=1.5,
-          turbulence="light", obs_noise_std=0.01, gust_mps=-1.0)
+KW = dict(
+    init_speed_frac=0.1,
+    init_height_m=0.2,
+    init_path_angle_rad=0.05,
+    wind_random_mps=1.5,
+    turbulence="light",
+    obs_noise_std=0.01,
+    gust_mps=-1.0,
+)
 
 
 def test_make_vec_gives_the_batched_env_not_a_loop():

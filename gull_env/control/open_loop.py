@@ -43,8 +43,12 @@ def run_programs(venv, knots_t, values, seed=None, options=None) -> dict:
     obs, _ = venv.reset(seed=None if seed is None else [int(seed)] * s, options=options)
     t_limit = venv.config.time_limit_s
     live = np.ones(s, bool)
-    out = {"speed_mps": np.zeros(s), "miss_distance_m": np.zeros(s), "success": np.zeros(s, bool),
-           "outcome": np.empty(s, dtype=object)}
+    out = {
+        "speed_mps": np.zeros(s),
+        "miss_distance_m": np.zeros(s),
+        "success": np.zeros(s, bool),
+        "outcome": np.empty(s, dtype=object),
+    }
     for _ in range(venv.config.max_frames + 1):
         a = alpha_program(knots_t, values, t_limit - obs[:, OBS_TIME_LEFT].astype(np.float64))
         obs, _, term, trunc, info = venv.step(a.reshape(s, 1))
@@ -58,12 +62,23 @@ def run_programs(venv, knots_t, values, seed=None, options=None) -> dict:
         if not live.any():
             break
     out["landed"] = out["outcome"] == "landed"
-    out["cost"] = out["speed_mps"] + np.where(out["landed"], 0.0, MISS_PENALTY + MISS_WEIGHT * out["miss_distance_m"])
+    out["cost"] = out["speed_mps"] + np.where(
+        out["landed"], 0.0, MISS_PENALTY + MISS_WEIGHT * out["miss_distance_m"]
+    )
     return out
 
 
-def best_open_loop(env_kwargs: dict | None = None, seed: int | None = None, options: dict | None = None, *,
-                   n_knots: int = 8, span_s: float = 2.0, popsize: int = 20, maxiter: int = 100, de_seed: int = 0) -> dict:
+def best_open_loop(
+    env_kwargs: dict | None = None,
+    seed: int | None = None,
+    options: dict | None = None,
+    *,
+    n_knots: int = 8,
+    span_s: float = 2.0,
+    popsize: int = 20,
+    maxiter: int = 100,
+    de_seed: int = 0,
+) -> dict:
     """Slowest landing over alpha programs for one episode (seeded start, wind and turbulence).
 
     Differential evolution on the cost of :func:`run_programs`. ``success`` True proves
@@ -83,15 +98,35 @@ def best_open_loop(env_kwargs: dict | None = None, seed: int | None = None, opti
     knots_t = np.linspace(0.0, float(span_s), n_knots)
     venv = GullLandingVectorEnv(num_envs=popsize * n_knots, **env_kwargs)
     lo, hi = float(venv.single_action_space.low[0]), float(venv.single_action_space.high[0])
-    res = differential_evolution(lambda p: run_programs(venv, knots_t, p, seed, options)["cost"],
-                                 [(lo, hi)] * n_knots, popsize=popsize, maxiter=maxiter, vectorized=True,
-                                 updating="deferred", seed=de_seed, tol=1e-8, polish=False)
-    best = run_programs(GullLandingVectorEnv(num_envs=1, **env_kwargs), knots_t, res.x.reshape(n_knots, 1), seed, options)
-    return {"alpha_knots_rad": res.x.tolist(), "knot_times_s": knots_t.tolist(), "outcome": str(best["outcome"][0]),
-            "success": bool(best["success"][0]), "speed_mps": float(best["speed_mps"][0]),
-            "miss_distance_m": float(best["miss_distance_m"][0]), "cost": float(best["cost"][0])}
+    res = differential_evolution(
+        lambda p: run_programs(venv, knots_t, p, seed, options)["cost"],
+        [(lo, hi)] * n_knots,
+        popsize=popsize,
+        maxiter=maxiter,
+        vectorized=True,
+        updating="deferred",
+        seed=de_seed,
+        tol=1e-8,
+        polish=False,
+    )
+    best = run_programs(
+        GullLandingVectorEnv(num_envs=1, **env_kwargs), knots_t, res.x.reshape(n_knots, 1), seed, options
+    )
+    return {
+        "alpha_knots_rad": res.x.tolist(),
+        "knot_times_s": knots_t.tolist(),
+        "outcome": str(best["outcome"][0]),
+        "success": bool(best["success"][0]),
+        "speed_mps": float(best["speed_mps"][0]),
+        "miss_distance_m": float(best["miss_distance_m"][0]),
+        "cost": float(best["cost"][0]),
+    }
 
 
-def min_touchdown_speed(n_knots: int = 8, span_s: float = 1.6, maxiter: int = 200, seed: int = 0, **env_kwargs) -> dict:
+def min_touchdown_speed(
+    n_knots: int = 8, span_s: float = 1.6, maxiter: int = 200, seed: int = 0, **env_kwargs
+) -> dict:
     """Slowest landing from the nominal start, still air (see :func:`best_open_loop`)."""
-    return best_open_loop(env_kwargs, None, {"nominal": True}, n_knots=n_knots, span_s=span_s, maxiter=maxiter, de_seed=seed)
+    return best_open_loop(
+        env_kwargs, None, {"nominal": True}, n_knots=n_knots, span_s=span_s, maxiter=maxiter, de_seed=seed
+    )

@@ -14,8 +14,15 @@ import numpy as np
 __all__ = ["check_number", "check_positive_int", "refuse_overwrite"]
 
 
-def check_number(name: str, value, *, lo: float | None = None, hi: float | None = None,
-                 lo_open: bool = False, owner: str | None = None) -> float:
+def check_number(
+    name: str,
+    value,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    owner: str | None = None,
+) -> float:
     """``value`` as a finite float in [lo, hi] ((lo, hi] with ``lo_open``); ValueError naming ``name``."""
     label = name if owner is None else f"{owner}: {name}"
     if isinstance(value, bool):
@@ -53,4 +60,6 @@ def refuse_overwrite(paths, force: bool, *, where: str | None = None, hint: str 
         return
     if where is None:
         raise FileExistsError(f"{clash[0]}: exists; pass {hint} to replace it")
-    raise FileExistsError(f"{where}: would overwrite {', '.join(p.name for p in clash)}; pass {hint} to replace them")
+    raise FileExistsError(
+        f"{where}: would overwrite {', '.join(p.name for p in clash)}; pass {hint} to replace them"
+    )

@@ -148,7 +148,9 @@ class FlatPlateCoefficients(_Coefficients):
         return (FLAT_PLATE, 0.0, 0.0, ALPHA_STALL_RAD, self.cd0)
 
 
-def make_coefficients(model="paper", cl_max=PAPER_FIT[0], cd_max=PAPER_FIT[1], cd0=0.0, *, arg="coefficients"):
+def make_coefficients(
+    model="paper", cl_max=PAPER_FIT[0], cd_max=PAPER_FIT[1], cd0=0.0, *, arg="coefficients"
+):
     """Build a coefficient model from its name ("paper" or "flat_plate")."""
     if isinstance(model, _Coefficients):
         return model

@@ -9,9 +9,18 @@ from __future__ import annotations
 import math
 
 __all__ = [
-    "FRAME_RATE_HZ", "FRAME_DT_S", "SIM_DT_S", "FLIGHT_DURATION_S", "ALPHA_STALL_RAD",
-    "TABLE1_V0_MPS", "TABLE1_WING_AREA_M2", "TABLE1_MASS_KG", "TABLE1_RHO_KGPM3", "TABLE1_G_MPS2",
-    "PAPER_FIT", "EPISODE_TIME_LIMIT_S",
+    "FRAME_RATE_HZ",
+    "FRAME_DT_S",
+    "SIM_DT_S",
+    "FLIGHT_DURATION_S",
+    "ALPHA_STALL_RAD",
+    "TABLE1_V0_MPS",
+    "TABLE1_WING_AREA_M2",
+    "TABLE1_MASS_KG",
+    "TABLE1_RHO_KGPM3",
+    "TABLE1_G_MPS2",
+    "PAPER_FIT",
+    "EPISODE_TIME_LIMIT_S",
 ]
 
 #: Camera frame rate [frames/s] of the field recordings (Sec. 2.1).

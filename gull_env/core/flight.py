@@ -23,7 +23,14 @@ from scipy.interpolate import CubicSpline
 
 from .checks import refuse_overwrite
 
-__all__ = ["Flight", "load_flight", "load_reference_flight", "save_flight", "COLUMNS", "REFERENCE_FLIGHT_PATH"]
+__all__ = [
+    "Flight",
+    "load_flight",
+    "load_reference_flight",
+    "save_flight",
+    "COLUMNS",
+    "REFERENCE_FLIGHT_PATH",
+]
 
 COLUMNS = ("t", "x", "z", "theta", "phi", "alpha")
 MIN_FRAMES = 4
@@ -141,20 +148,26 @@ def load_flight(path) -> Flight:
             header = [c.strip() for c in row]
             missing = [c for c in COLUMNS if c not in header]
             if missing:
-                raise ValueError(f"{path}: missing column(s) {', '.join(missing)} in header (line {lineno}); "
-                                 f"need {', '.join(COLUMNS)}")
+                raise ValueError(
+                    f"{path}: missing column(s) {', '.join(missing)} in header (line {lineno}); "
+                    f"need {', '.join(COLUMNS)}"
+                )
             dupes = {c for c in header if header.count(c) > 1}
             if dupes:
-                raise ValueError(f"{path}: duplicate column(s) {', '.join(sorted(dupes))} in header (line {lineno})")
+                raise ValueError(
+                    f"{path}: duplicate column(s) {', '.join(sorted(dupes))} in header (line {lineno})"
+                )
             continue
         if len(row) != len(header):
             raise ValueError(f"{path}: line {lineno} has {len(row)} cells, the header has {len(header)}")
         values = []
-        for name, cell in zip(header, row):
+        for name, cell in zip(header, row, strict=True):
             try:
                 values.append(float(cell))
             except ValueError:
-                raise ValueError(f"{path}: line {lineno}, column '{name}': {cell.strip()!r} is not a number") from None
+                raise ValueError(
+                    f"{path}: line {lineno}, column '{name}': {cell.strip()!r} is not a number"
+                ) from None
         rows.append(values)
         lines.append(lineno)
     if header is None:

@@ -17,8 +17,8 @@ trigonometry and with no singularity at V = 0::
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 from numba import njit
@@ -40,8 +40,27 @@ def accel(vx, vz, wx, wz, cl, cd, k, g):
 
 
 @njit(cache=True, inline="always")
-def rk4_step(x, z, vx, vz, h, cl_start, cd_start, cl_mid, cd_mid, cl_end, cd_end,
-             wx_start, wz_start, wx_mid, wz_mid, wx_end, wz_end, k, g):
+def rk4_step(
+    x,
+    z,
+    vx,
+    vz,
+    h,
+    cl_start,
+    cd_start,
+    cl_mid,
+    cd_mid,
+    cl_end,
+    cd_end,
+    wx_start,
+    wz_start,
+    wx_mid,
+    wz_mid,
+    wx_end,
+    wz_end,
+    k,
+    g,
+):
     """One classical RK4 step of length ``h`` [s].
 
     The coefficients C_l, C_d and the wind (w_x', w_z) are given at the start,
@@ -81,9 +100,25 @@ def integrate_stages(state0, cl, cd, wx, wz, h, k, g, out):
         for n in range(n_steps):
             i = 2 * n
             x, z, vx, vz = rk4_step(
-                x, z, vx, vz, h,
-                cl[b, i], cd[b, i], cl[b, i + 1], cd[b, i + 1], cl[b, i + 2], cd[b, i + 2],
-                wx[i], wz[i], wx[i + 1], wz[i + 1], wx[i + 2], wz[i + 2], k, g,
+                x,
+                z,
+                vx,
+                vz,
+                h,
+                cl[b, i],
+                cd[b, i],
+                cl[b, i + 1],
+                cd[b, i + 1],
+                cl[b, i + 2],
+                cd[b, i + 2],
+                wx[i],
+                wz[i],
+                wx[i + 1],
+                wz[i + 1],
+                wx[i + 2],
+                wz[i + 2],
+                k,
+                g,
             )
             out[b, n + 1, 0], out[b, n + 1, 1], out[b, n + 1, 2], out[b, n + 1, 3] = x, z, vx, vz
 
@@ -180,13 +215,23 @@ def simulate(
         _coefficients_array(*m.as_tuple()[:1], a, *m.as_tuple()[1:], cl[b], cd[b])
     out = np.empty((len(models), n + 1, 4))
     integrate_stages(
-        np.repeat(start[None], len(models), axis=0), cl, cd,
-        np.ascontiguousarray(w[:, 0]), np.ascontiguousarray(w[:, 1]),
-        float(dt), params.k_per_m, params.g_mps2, out,
+        np.repeat(start[None], len(models), axis=0),
+        cl,
+        cd,
+        np.ascontiguousarray(w[:, 0]),
+        np.ascontiguousarray(w[:, 1]),
+        float(dt),
+        params.k_per_m,
+        params.g_mps2,
+        out,
     )
     if single:
         out = out[0]
     return Trajectory(
-        t=ts[::2].copy(), x=out[..., 0].copy(), z=out[..., 1].copy(),
-        vx=out[..., 2].copy(), vz=out[..., 3].copy(), alpha=a[::2].copy(),
+        t=ts[::2].copy(),
+        x=out[..., 0].copy(),
+        z=out[..., 1].copy(),
+        vx=out[..., 2].copy(),
+        vz=out[..., 3].copy(),
+        alpha=a[::2].copy(),
     )

@@ -36,7 +36,9 @@ def initial_state(cfg: LandingConfig, rng: np.random.Generator | None, options: 
     options = {} if options is None else dict(options)
     unknown = set(options) - set(RESET_OPTIONS)
     if unknown:
-        raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; known: {', '.join(RESET_OPTIONS)}")
+        raise ValueError(
+            f"reset options: unknown key(s) {sorted(unknown)}; known: {', '.join(RESET_OPTIONS)}"
+        )
     x, z = cfg.start_m
     vx, vz = cfg.v0_mps
     alpha = cfg.alpha0_rad
@@ -57,14 +59,18 @@ def initial_state(cfg: LandingConfig, rng: np.random.Generator | None, options: 
     if "state" in options:
         st = np.asarray(options["state"], dtype=np.float64).ravel()
         if st.size not in (4, 5) or not np.all(np.isfinite(st)):
-            raise ValueError("reset options['state'] must be 4 or 5 finite numbers (x, z, vx, vz[, alpha]), "
-                             f"got {options['state']!r}")
+            raise ValueError(
+                "reset options['state'] must be 4 or 5 finite numbers (x, z, vx, vz[, alpha]), "
+                f"got {options['state']!r}"
+            )
         x, z, vx, vz = st[:4]
         if st.size == 5:
             alpha = st[4]
-    buoy = np.asarray(cfg.buoy_m if "buoy" not in options else options["buoy"], dtype=np.float64).ravel()
+    buoy = np.asarray(options.get("buoy", cfg.buoy_m), dtype=np.float64).ravel()
     if buoy.size != 2 or not np.all(np.isfinite(buoy)):
-        raise ValueError(f"reset options['buoy'] must be two finite numbers (x, z), got {options.get('buoy')!r}")
+        raise ValueError(
+            f"reset options['buoy'] must be two finite numbers (x, z), got {options.get('buoy')!r}"
+        )
     cfg.check_start((x, z, vx, vz), buoy, "reset")
     state = np.array([x, z, vx, vz, min(max(alpha, cfg.alpha_low_rad), cfg.alpha_high_rad), 0.0, 0.0])
     return state, buoy, offset, turb
@@ -121,8 +127,19 @@ class LandingBatch:
         self.action[:] = actions
         if self.cfg.time_varying_wind:
             self.wind[:] = frame_wind(self.cfg, self.state[:, S_T], self.offset, self.turb)
-        self.kernel(self.state, self.buoy, self.action, self.wind, self.params, self.weights,
-                    self.outcome, self.touchdown, self.terms, self.reward, self.obs)
+        self.kernel(
+            self.state,
+            self.buoy,
+            self.action,
+            self.wind,
+            self.params,
+            self.weights,
+            self.outcome,
+            self.touchdown,
+            self.terms,
+            self.reward,
+            self.obs,
+        )
 
     def advance_turbulence(self, rows: np.ndarray, rngs) -> None:
         """The next frame's turbulence of ``rows`` (no-op without turbulence)."""
@@ -143,8 +160,11 @@ class LandingBatch:
     def row_info(self, i: int) -> dict:
         """The info dict of one env after a step (Python scalars)."""
         code = int(self.outcome[i])
-        info = {"outcome": OUTCOMES[code], "t_s": float(self.state[i, S_T]),
-                "reward_terms": {name: float(self.terms[i, m]) for m, name in enumerate(REWARD_TERMS)}}
+        info = {
+            "outcome": OUTCOMES[code],
+            "t_s": float(self.state[i, S_T]),
+            "reward_terms": {name: float(self.terms[i, m]) for m, name in enumerate(REWARD_TERMS)},
+        }
         if code != FLYING:
             td = self.touchdown[i]
             info["touchdown"] = {name: float(td[m]) for m, name in _TD_VALUES}
@@ -153,8 +173,11 @@ class LandingBatch:
 
     def batch_info(self, code: np.ndarray, ended: np.ndarray) -> dict:
         """The info dict of the vector env after a step (arrays; touchdown masked by ``_touchdown``)."""
-        info = {"outcome": _OUTCOME_NAMES[code], "t_s": self.state[:, S_T].copy(),
-                "reward_terms": {name: self.terms[:, m].copy() for m, name in enumerate(REWARD_TERMS)}}
+        info = {
+            "outcome": _OUTCOME_NAMES[code],
+            "t_s": self.state[:, S_T].copy(),
+            "reward_terms": {name: self.terms[:, m].copy() for m, name in enumerate(REWARD_TERMS)},
+        }
         if ended.any():
             td = {name: np.where(ended, self.touchdown[:, m], 0.0) for m, name in _TD_VALUES}
             td["success"] = ended & (self.touchdown[:, TD_SUCCESS] > 0.0)

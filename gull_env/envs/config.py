@@ -25,6 +25,47 @@ def _reference_points():
     return (float(f.x[0]), float(f.z[0])), f.landing_point, float(f.alpha[0])
 
 
+#: (lo, hi, lo_open) of every numeric keyword: [lo, hi], or (lo, hi] when lo_open; None is unbounded
+_NUMBER_RANGES = {
+    **{
+        name: (0.0, None, False)
+        for name in (
+            "cl_max",
+            "cd_max",
+            "cd0",
+            "wing_lag_s",
+            "wind_random_mps",
+            "init_speed_frac",
+            "init_height_m",
+            "init_x_m",
+            "init_path_angle_rad",
+            "gust_start_s",
+            "stall_speed_mps",
+            "touchdown_speed_ref_mps",
+        )
+    },
+    **{
+        name: (0.0, None, True)
+        for name in (
+            "control_hz",
+            "time_limit_s",
+            "max_alpha_rate_radps",
+            "capture_radius_m",
+            "safe_speed_mps",
+            "x_back_m",
+            "z_max_m",
+            "v_max_mps",
+            "gust_length_s",
+        )
+    },
+    "gust_mps": (None, None, False),
+    "water_z_m": (None, None, False),
+    **{name: (-math.pi, math.pi, False) for name in ("alpha_low_rad", "alpha_high_rad", "alpha0_rad")},
+}
+#: keywords whose None means "from the reference flight"
+_MAY_BE_NONE = ("alpha0_rad", "buoy_m", "start_m")
+
+
 @dataclass(frozen=True)
 class LandingConfig:
     """All keyword arguments of GullLanding-v0, validated (see the env docstring)."""
@@ -69,90 +110,106 @@ class LandingConfig:
     params: GullParams = field(default_factory=GullParams)
 
     def __post_init__(self) -> None:
-        def num(name, lo=None, hi=None, lo_open=False, allow_none=False):
-            v = getattr(self, name)
-            if v is None and allow_none:
-                return
-            object.__setattr__(self, name, check_number(name, v, lo=lo, hi=hi, lo_open=lo_open))
+        self._check_choices()
+        self._check_numbers()
+        self._check_pairs()
+        self._check_noise()
+        self._check_weights()
+        if not isinstance(self.params, GullParams):
+            raise ValueError(f"params must be a GullParams, got {type(self.params).__name__}")
+        start, land, alpha0 = _reference_points()
+        for name, default in (("start_m", start), ("buoy_m", land), ("alpha0_rad", alpha0)):
+            if getattr(self, name) is None:
+                self._set(name, default)
+        self.check_start((*self.start_m, *self.v0_mps), self.buoy_m, "start_m/buoy_m/v0_mps")
 
-        def pair(name, allow_none=False):
+    def _set(self, name: str, value) -> None:
+        object.__setattr__(self, name, value)
+
+    def _check_choices(self) -> None:
+        for name, choices in (
+            ("coefficients", ("paper", "flat_plate")),
+            ("action_mode", ("alpha", "alpha_rate")),
+        ):
+            if getattr(self, name) not in choices:
+                raise ValueError(
+                    f"{name} must be one of {', '.join(map(repr, choices))}, got {getattr(self, name)!r}"
+                )
+        if self.turbulence is not None and self.turbulence not in TURBULENCE_LEVELS:
+            raise ValueError(
+                f"turbulence must be None, 'light', 'moderate' or 'severe', got {self.turbulence!r}"
+            )
+        if not isinstance(self.somersault_terminates, (bool, np.bool_)):
+            raise ValueError(
+                f"somersault_terminates must be True or False, got {self.somersault_terminates!r}"
+            )
+        n = self.substeps
+        if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and 1 <= n <= 1000):
+            raise ValueError(f"substeps must be an integer in [1, 1000], got {n!r}")
+        self._set("substeps", int(n))
+
+    def _check_numbers(self) -> None:
+        for name, (lo, hi, lo_open) in _NUMBER_RANGES.items():
+            value = getattr(self, name)
+            if value is None and name in _MAY_BE_NONE:
+                continue
+            self._set(name, check_number(name, value, lo=lo, hi=hi, lo_open=lo_open))
+        if not self.alpha_low_rad < self.alpha_high_rad:
+            raise ValueError(
+                f"alpha_low_rad must be < alpha_high_rad, got {self.alpha_low_rad} >= {self.alpha_high_rad}"
+            )
+        if self.init_speed_frac >= 1.0:
+            raise ValueError(f"init_speed_frac must be < 1, got {self.init_speed_frac}")
+        if self.wing_lag_s > 0 and self.action_mode != "alpha":
+            raise ValueError(
+                "wing_lag_s applies to action_mode='alpha' only "
+                "(the rate limit is the wing model of 'alpha_rate')"
+            )
+
+    def _check_pairs(self) -> None:
+        for name in ("wind_mps", "v0_mps", "buoy_m", "start_m"):
             v = getattr(self, name)
-            if v is None and allow_none:
-                return
+            if v is None and name in _MAY_BE_NONE:
+                continue
             try:
                 a, b = (float(c) for c in v)
             except (TypeError, ValueError):
                 raise ValueError(f"{name} must be a pair of numbers, got {v!r}") from None
             if not (math.isfinite(a) and math.isfinite(b)):
                 raise ValueError(f"{name} must be finite, got {v!r}")
-            object.__setattr__(self, name, (a, b))
+            self._set(name, (a, b))
 
-        if self.coefficients not in ("paper", "flat_plate"):
-            raise ValueError(f"coefficients must be 'paper' or 'flat_plate', got {self.coefficients!r}")
-        if self.action_mode not in ("alpha", "alpha_rate"):
-            raise ValueError(f"action_mode must be 'alpha' or 'alpha_rate', got {self.action_mode!r}")
-        if self.turbulence is not None and self.turbulence not in TURBULENCE_LEVELS:
-            raise ValueError(f"turbulence must be None, 'light', 'moderate' or 'severe', got {self.turbulence!r}")
-        for name in ("cl_max", "cd_max", "cd0", "wing_lag_s", "wind_random_mps", "init_speed_frac",
-                     "init_height_m", "init_x_m", "init_path_angle_rad", "gust_start_s"):
-            num(name, 0.0)
-        for name in ("control_hz", "time_limit_s", "max_alpha_rate_radps", "capture_radius_m", "safe_speed_mps",
-                     "x_back_m", "z_max_m", "v_max_mps", "gust_length_s"):
-            num(name, 0.0, lo_open=True)
-        num("stall_speed_mps", 0.0)
-        num("touchdown_speed_ref_mps", 0.0)
-        num("gust_mps")
-        num("water_z_m")
-        num("alpha_low_rad", -math.pi, math.pi)
-        num("alpha_high_rad", -math.pi, math.pi)
-        num("alpha0_rad", -math.pi, math.pi, allow_none=True)
-        if not self.alpha_low_rad < self.alpha_high_rad:
-            raise ValueError(f"alpha_low_rad must be < alpha_high_rad, got {self.alpha_low_rad} >= {self.alpha_high_rad}")
-        if self.init_speed_frac >= 1.0:
-            raise ValueError(f"init_speed_frac must be < 1, got {self.init_speed_frac}")
-        if not (isinstance(self.substeps, (int, np.integer)) and not isinstance(self.substeps, bool) and 1 <= self.substeps <= 1000):
-            raise ValueError(f"substeps must be an integer in [1, 1000], got {self.substeps!r}")
-        object.__setattr__(self, "substeps", int(self.substeps))
-        if self.wing_lag_s > 0 and self.action_mode != "alpha":
-            raise ValueError("wing_lag_s applies to action_mode='alpha' only (the rate limit is the wing model of 'alpha_rate')")
-        if not isinstance(self.somersault_terminates, (bool, np.bool_)):
-            raise ValueError(f"somersault_terminates must be True or False, got {self.somersault_terminates!r}")
-        for name in ("wind_mps", "v0_mps"):
-            pair(name)
-        for name in ("buoy_m", "start_m"):
-            pair(name, allow_none=True)
+    def _check_noise(self) -> None:
         n_obs = len(OBS_NAMES)
         sized = np.ndim(self.obs_noise_std) in (0, 1) and np.size(self.obs_noise_std) in (1, n_obs)
         noise = np.broadcast_to(np.asarray(self.obs_noise_std, dtype=np.float64), (n_obs,)) if sized else None
         if noise is None or not np.all(np.isfinite(noise)) or np.any(noise < 0):
-            raise ValueError(f"obs_noise_std must be a number >= 0 or {n_obs} of them (one per observation), "
-                             f"got {self.obs_noise_std!r}")
-        object.__setattr__(self, "obs_noise_std", tuple(float(v) for v in noise))
+            raise ValueError(
+                f"obs_noise_std must be a number >= 0 or {n_obs} of them (one per observation), "
+                f"got {self.obs_noise_std!r}"
+            )
+        self._set("obs_noise_std", tuple(float(v) for v in noise))
+
+    def _check_weights(self) -> None:
         weights = dict(DEFAULT_REWARD_WEIGHTS)
         if self.reward_weights is not None:
             if not isinstance(self.reward_weights, dict):
-                raise ValueError(f"reward_weights must be a dict of {REWARD_TERMS}, got {self.reward_weights!r}")
+                raise ValueError(
+                    f"reward_weights must be a dict of {REWARD_TERMS}, got {self.reward_weights!r}"
+                )
             unknown = set(self.reward_weights) - set(REWARD_TERMS)
             if unknown:
-                raise ValueError(f"reward_weights: unknown term(s) {sorted(unknown)}; known: {', '.join(REWARD_TERMS)}")
+                raise ValueError(
+                    f"reward_weights: unknown term(s) {sorted(unknown)}; known: {', '.join(REWARD_TERMS)}"
+                )
             for k, v in self.reward_weights.items():
                 if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v)):
                     raise ValueError(f"reward_weights[{k!r}] must be a finite number, got {v!r}")
                 weights[k] = float(v)
-        object.__setattr__(self, "reward_weights", weights)
-        if not isinstance(self.params, GullParams):
-            raise ValueError(f"params must be a GullParams, got {type(self.params).__name__}")
-        start, land, alpha0 = _reference_points()
-        if self.start_m is None:
-            object.__setattr__(self, "start_m", start)
-        if self.buoy_m is None:
-            object.__setattr__(self, "buoy_m", land)
-        if self.alpha0_rad is None:
-            object.__setattr__(self, "alpha0_rad", alpha0)
-        self.check_start((*self.start_m, *self.v0_mps), self.buoy_m, "start_m/buoy_m/v0_mps")
+        self._set("reward_weights", weights)
 
     @classmethod
-    def from_kwargs(cls, **kwargs) -> "LandingConfig":
+    def from_kwargs(cls, **kwargs) -> LandingConfig:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
@@ -171,7 +228,15 @@ class LandingConfig:
 
     @property
     def randomized(self) -> bool:
-        return any((self.init_speed_frac, self.init_height_m, self.init_x_m, self.init_path_angle_rad, self.wind_random_mps))
+        return any(
+            (
+                self.init_speed_frac,
+                self.init_height_m,
+                self.init_x_m,
+                self.init_path_angle_rad,
+                self.wind_random_mps,
+            )
+        )
 
     @property
     def time_varying_wind(self) -> bool:
@@ -203,18 +268,29 @@ class LandingConfig:
 
         a_lo, a_hi = self.action_bounds
         lo, hi = self.obs_bounds()
-        return (spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32),
-                spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32))
+        return (
+            spaces.Box(np.float32(a_lo), np.float32(a_hi), shape=(1,), dtype=np.float32),
+            spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32),
+        )
 
     def check_start(self, state, buoy, where: str) -> None:
         x, z, vx, vz = state[:4]
         xb, zb = buoy
         if not (self.water_z_m < zb < self.z_max_m):
-            raise ValueError(f"{where}: the buoy height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, {self.z_max_m}), got {zb}")
+            raise ValueError(
+                f"{where}: the buoy height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, "
+                f"{self.z_max_m}), got {zb}"
+            )
         if not (self.water_z_m < z < self.z_max_m):
-            raise ValueError(f"{where}: the start height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, {self.z_max_m}), got {z}")
+            raise ValueError(
+                f"{where}: the start height must lie in (water_z_m, z_max_m) = ({self.water_z_m}, "
+                f"{self.z_max_m}), got {z}"
+            )
         if not (xb - self.x_back_m < x < xb + self.capture_radius_m):
-            raise ValueError(f"{where}: the start x' must lie within x_back_m={self.x_back_m} before the buoy, got x'={x}, buoy x'={xb}")
+            raise ValueError(
+                f"{where}: the start x' must lie within x_back_m={self.x_back_m} before the buoy, got "
+                f"x'={x}, buoy x'={xb}"
+            )
         if not math.hypot(vx, vz) < self.v_max_mps:
             raise ValueError(f"{where}: the start speed must be below v_max_mps={self.v_max_mps}")
 
@@ -222,16 +298,29 @@ class LandingConfig:
         """The scalars of :func:`~gull_env.envs.kernel.frame_kernel`, by name."""
         return KernelParams(
             rate_mode=0.0 if self.action_mode == "alpha" else 1.0,
-            alpha_low_rad=self.alpha_low_rad, alpha_high_rad=self.alpha_high_rad,
-            max_alpha_rate_radps=self.max_alpha_rate_radps, wing_lag_s=self.wing_lag_s,
+            alpha_low_rad=self.alpha_low_rad,
+            alpha_high_rad=self.alpha_high_rad,
+            max_alpha_rate_radps=self.max_alpha_rate_radps,
+            wing_lag_s=self.wing_lag_s,
             model=float(PAPER if self.coefficients == "paper" else FLAT_PLATE),
-            cl_max=self.cl_max, cd_max=self.cd_max, alpha_stall_rad=ALPHA_STALL_RAD, cd_parasitic=self.cd0,
-            k_per_m=self.params.k_per_m, g_mps2=self.params.g_mps2,
-            frame_dt_s=self.frame_dt_s, substeps=float(self.substeps),
-            capture_radius_m=self.capture_radius_m, safe_speed_mps=self.safe_speed_mps,
-            stall_speed_mps=self.stall_speed_mps, somersault_terminates=1.0 if self.somersault_terminates else 0.0,
-            x_back_m=self.x_back_m, z_max_m=self.z_max_m, v_max_mps=self.v_max_mps, water_z_m=self.water_z_m,
-            time_limit_s=self.time_limit_s, max_frames=float(self.max_frames),
+            cl_max=self.cl_max,
+            cd_max=self.cd_max,
+            alpha_stall_rad=ALPHA_STALL_RAD,
+            cd_parasitic=self.cd0,
+            k_per_m=self.params.k_per_m,
+            g_mps2=self.params.g_mps2,
+            frame_dt_s=self.frame_dt_s,
+            substeps=float(self.substeps),
+            capture_radius_m=self.capture_radius_m,
+            safe_speed_mps=self.safe_speed_mps,
+            stall_speed_mps=self.stall_speed_mps,
+            somersault_terminates=1.0 if self.somersault_terminates else 0.0,
+            x_back_m=self.x_back_m,
+            z_max_m=self.z_max_m,
+            v_max_mps=self.v_max_mps,
+            water_z_m=self.water_z_m,
+            time_limit_s=self.time_limit_s,
+            max_frames=float(self.max_frames),
             touchdown_speed_ref_mps=self.touchdown_speed_ref_mps,
         )
 

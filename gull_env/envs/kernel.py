@@ -20,9 +20,40 @@ from numba import njit, prange
 from ..core.coefficients import coefficients_kernel
 from ..core.physics import rk4_step
 from .layout import (
-    DITCHED, FLYING, LANDED, OBS_ALPHA, OBS_DX, OBS_DZ, OBS_TIME_LEFT, OBS_VX, OBS_VZ, OUT_OF_BOUNDS, OVERSHOT,
-    R_ACCURACY, R_DITCH, R_EFFORT, R_PROGRESS, R_STALL, R_SUCCESS, R_TOUCHDOWN_SPEED, S_ALPHA, S_FRAME, S_T, S_VX,
-    S_VZ, S_X, S_Z, SOMERSAULT, TD_ALPHA, TD_MISS, TD_SPEED, TD_SUCCESS, TD_TIME, TD_VX, TD_VZ, TIME_LIMIT,
+    DITCHED,
+    FLYING,
+    LANDED,
+    OBS_ALPHA,
+    OBS_DX,
+    OBS_DZ,
+    OBS_TIME_LEFT,
+    OBS_VX,
+    OBS_VZ,
+    OUT_OF_BOUNDS,
+    OVERSHOT,
+    R_ACCURACY,
+    R_DITCH,
+    R_EFFORT,
+    R_PROGRESS,
+    R_STALL,
+    R_SUCCESS,
+    R_TOUCHDOWN_SPEED,
+    S_ALPHA,
+    S_FRAME,
+    S_T,
+    S_VX,
+    S_VZ,
+    S_X,
+    S_Z,
+    SOMERSAULT,
+    TD_ALPHA,
+    TD_MISS,
+    TD_SPEED,
+    TD_SUCCESS,
+    TD_TIME,
+    TD_VX,
+    TD_VZ,
+    TIME_LIMIT,
 )
 
 __all__ = ["KernelParams", "frame_kernel", "frame_kernel_parallel", "write_obs"]
@@ -128,8 +159,27 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
             cl_start, cd_start = coefficients_kernel(model, al_start, cl_max, cd_max, a_s, cd_par)
             cl_mid, cd_mid = coefficients_kernel(model, al_mid, cl_max, cd_max, a_s, cd_par)
             cl_end, cd_end = coefficients_kernel(model, al_end, cl_max, cd_max, a_s, cd_par)
-            nx, nz, nvx, nvz = rk4_step(x, z, vx, vz, h, cl_start, cd_start, cl_mid, cd_mid, cl_end, cd_end,
-                                        wx, wz, wx, wz, wx, wz, k, g)
+            nx, nz, nvx, nvz = rk4_step(
+                x,
+                z,
+                vx,
+                vz,
+                h,
+                cl_start,
+                cd_start,
+                cl_mid,
+                cd_mid,
+                cl_end,
+                cd_end,
+                wx,
+                wz,
+                wx,
+                wz,
+                wx,
+                wz,
+                k,
+                g,
+            )
             ux, uz = nvx - wx, nvz - wz
             if math.sqrt(ux * ux + uz * uz) < p.stall_speed_mps:
                 stall_time += h
@@ -190,9 +240,13 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
         done = code != FLYING
         terms[i, R_PROGRESS] = weights[R_PROGRESS] * (d_start - miss)
         terms[i, R_ACCURACY] = -weights[R_ACCURACY] * miss if done else 0.0
-        terms[i, R_TOUCHDOWN_SPEED] = -weights[R_TOUCHDOWN_SPEED] * (speed - p.touchdown_speed_ref_mps) if done else 0.0
+        terms[i, R_TOUCHDOWN_SPEED] = (
+            -weights[R_TOUCHDOWN_SPEED] * (speed - p.touchdown_speed_ref_mps) if done else 0.0
+        )
         terms[i, R_SUCCESS] = weights[R_SUCCESS] if success else 0.0
-        terms[i, R_DITCH] = -weights[R_DITCH] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0
+        terms[i, R_DITCH] = (
+            -weights[R_DITCH] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0  # noqa: SIM109 (numba)
+        )
         terms[i, R_STALL] = -weights[R_STALL] * stall_time
         terms[i, R_EFFORT] = -weights[R_EFFORT] * (ea - a0) ** 2
         r = 0.0

@@ -135,7 +135,9 @@ class GullLandingEnv(gym.Env):
 
     def __init__(self, render_mode: str | None = None, **kwargs):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
         self.render_mode = render_mode
         self.config = cfg = LandingConfig.from_kwargs(**kwargs)
         self.action_space, self.observation_space = cfg.spaces()
@@ -156,7 +158,11 @@ class GullLandingEnv(gym.Env):
 
     def step(self, action):
         try:
-            a = float(action[0]) if isinstance(action, np.ndarray) and action.size == 1 else float(np.asarray(action, dtype=np.float64).reshape(1)[0])
+            a = (
+                float(action[0])
+                if isinstance(action, np.ndarray) and action.size == 1
+                else float(np.asarray(action, dtype=np.float64).reshape(1)[0])
+            )
         except (TypeError, ValueError):
             raise ValueError(f"action must be one number (shape (1,)), got {action!r}") from None
         if not np.isfinite(a):
@@ -182,12 +188,22 @@ class GullLandingEnv(gym.Env):
         """The true (noise-free) state: position, velocity, alpha, time, buoy and wind."""
         b = self._batch
         s = b.state[0]
-        return {"x_m": s[S_X], "z_m": s[S_Z], "vx_mps": s[S_VX], "vz_mps": s[S_VZ], "alpha_rad": s[S_ALPHA],
-                "t_s": s[S_T], "buoy_m": tuple(b.buoy[0]), "wind_mps": tuple(b.wind[0])}
+        return {
+            "x_m": s[S_X],
+            "z_m": s[S_Z],
+            "vx_mps": s[S_VX],
+            "vz_mps": s[S_VZ],
+            "alpha_rad": s[S_ALPHA],
+            "t_s": s[S_T],
+            "buoy_m": tuple(b.buoy[0]),
+            "wind_mps": tuple(b.wind[0]),
+        }
 
     def render(self):
         if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; use gym.make(..., render_mode='rgb_array')")
+            gym.logger.warn(
+                "render() called without a render_mode; use gym.make(..., render_mode='rgb_array')"
+            )
             return None
         from .rendering import Renderer
 

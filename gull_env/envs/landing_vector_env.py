@@ -7,9 +7,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .landing_env import GullLandingEnv
 from .batch import LandingBatch
 from .config import LandingConfig
+from .landing_env import GullLandingEnv
 from .layout import FLYING, S_T, TIME_LIMIT
 
 __all__ = ["GullLandingVectorEnv"]
@@ -34,7 +34,9 @@ class GullLandingVectorEnv(VectorEnv):
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}"
+            )
         self.num_envs = n = int(num_envs)
         self.render_mode = render_mode
         self.config = cfg = LandingConfig.from_kwargs(**kwargs)
@@ -75,9 +77,14 @@ class GullLandingVectorEnv(VectorEnv):
     def step(self, actions):
         a = np.asarray(actions, dtype=np.float64).reshape(-1)
         if a.size != self.num_envs:
-            raise ValueError(f"actions must have {self.num_envs} entries (shape ({self.num_envs}, 1)), got {np.shape(actions)}")
+            raise ValueError(
+                f"actions must have {self.num_envs} entries (shape ({self.num_envs}, 1)), got "
+                f"{np.shape(actions)}"
+            )
         if not np.all(np.isfinite(a)):
-            raise ValueError(f"actions must be finite; non-finite at sub-env(s) {np.flatnonzero(~np.isfinite(a)).tolist()}")
+            raise ValueError(
+                f"actions must be finite; non-finite at sub-env(s) {np.flatnonzero(~np.isfinite(a)).tolist()}"
+            )
         b = self._batch
         b.step(a)
         reset_now = np.flatnonzero(self._autoreset)

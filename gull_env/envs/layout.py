@@ -10,12 +10,46 @@ heavy, so policies can use it without numba.
 from __future__ import annotations
 
 __all__ = [
-    "STATE_FIELDS", "OBS_NAMES", "TOUCHDOWN_FIELDS", "REWARD_TERMS", "OUTCOMES", "DEFAULT_REWARD_WEIGHTS",
-    "S_X", "S_Z", "S_VX", "S_VZ", "S_ALPHA", "S_T", "S_FRAME",
-    "OBS_DX", "OBS_DZ", "OBS_VX", "OBS_VZ", "OBS_ALPHA", "OBS_TIME_LEFT",
-    "TD_MISS", "TD_SPEED", "TD_VX", "TD_VZ", "TD_ALPHA", "TD_TIME", "TD_SUCCESS",
-    "R_PROGRESS", "R_ACCURACY", "R_TOUCHDOWN_SPEED", "R_SUCCESS", "R_DITCH", "R_STALL", "R_EFFORT",
-    "FLYING", "LANDED", "DITCHED", "OVERSHOT", "OUT_OF_BOUNDS", "SOMERSAULT", "TIME_LIMIT",
+    "STATE_FIELDS",
+    "OBS_NAMES",
+    "TOUCHDOWN_FIELDS",
+    "REWARD_TERMS",
+    "OUTCOMES",
+    "DEFAULT_REWARD_WEIGHTS",
+    "S_X",
+    "S_Z",
+    "S_VX",
+    "S_VZ",
+    "S_ALPHA",
+    "S_T",
+    "S_FRAME",
+    "OBS_DX",
+    "OBS_DZ",
+    "OBS_VX",
+    "OBS_VZ",
+    "OBS_ALPHA",
+    "OBS_TIME_LEFT",
+    "TD_MISS",
+    "TD_SPEED",
+    "TD_VX",
+    "TD_VZ",
+    "TD_ALPHA",
+    "TD_TIME",
+    "TD_SUCCESS",
+    "R_PROGRESS",
+    "R_ACCURACY",
+    "R_TOUCHDOWN_SPEED",
+    "R_SUCCESS",
+    "R_DITCH",
+    "R_STALL",
+    "R_EFFORT",
+    "FLYING",
+    "LANDED",
+    "DITCHED",
+    "OVERSHOT",
+    "OUT_OF_BOUNDS",
+    "SOMERSAULT",
+    "TIME_LIMIT",
 ]
 
 #: the true state of one episode: position [m], ground velocity [m/s], wing angle [rad],
@@ -36,8 +70,13 @@ TD_MISS, TD_SPEED, TD_VX, TD_VZ, TD_ALPHA, TD_TIME, TD_SUCCESS = range(len(TOUCH
 REWARD_TERMS = ("progress", "accuracy", "touchdown_speed", "success", "ditch", "stall", "effort")
 R_PROGRESS, R_ACCURACY, R_TOUCHDOWN_SPEED, R_SUCCESS, R_DITCH, R_STALL, R_EFFORT = range(len(REWARD_TERMS))
 DEFAULT_REWARD_WEIGHTS = {
-    "progress": 1.0, "accuracy": 10.0, "touchdown_speed": 1.0, "success": 10.0,
-    "ditch": 5.0, "stall": 1.0, "effort": 1.0,
+    "progress": 1.0,
+    "accuracy": 10.0,
+    "touchdown_speed": 1.0,
+    "success": 10.0,
+    "ditch": 5.0,
+    "stall": 1.0,
+    "effort": 1.0,
 }
 
 #: outcome codes of the kernel; 0 means the episode goes on

@@ -33,7 +33,10 @@ class Renderer:
             self.clock = pygame.time.Clock()
 
     def _px(self, x, z):
-        return (int(round((x - self.x_lo) * self.scale)), int(round(self.size[1] - (z - self.z_lo) * self.scale)))
+        return (
+            int(round((x - self.x_lo) * self.scale)),
+            int(round(self.size[1] - (z - self.z_lo) * self.scale)),
+        )
 
     def draw(self, state, buoy, wind, trail):
         pg = self.pygame

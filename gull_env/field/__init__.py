@@ -45,18 +45,42 @@ Conventions
 
 from .angles import VerticalPlane, flight_angles, to_vertical_plane, wrap_to_pi
 from .checkerboard import (
-    FLAT_BOARD, PAPER_BOARD_INNER, PAPER_SQUARE_M, VERTICAL_BOARD, VISION_HINT, CheckerboardCalibration,
-    calibrate_checkerboard, checkerboard_corners,
+    FLAT_BOARD,
+    PAPER_BOARD_INNER,
+    PAPER_SQUARE_M,
+    VERTICAL_BOARD,
+    VISION_HINT,
+    CheckerboardCalibration,
+    calibrate_checkerboard,
+    checkerboard_corners,
 )
 from .dlt import dlt_calibrate, dlt_project, dlt_to_matrix, flip_dlt_y, matrix_to_dlt, triangulate
 from .smoothing import MAX_GAP_FRAMES, MIN_RUN_FRAMES, Smoothed, smooth
 from .tracks_to_flight import FlightReport, reconstruct_flight
 
 __all__ = [
-    "dlt_calibrate", "dlt_project", "dlt_to_matrix", "matrix_to_dlt", "flip_dlt_y", "triangulate",
-    "smooth", "Smoothed", "flight_angles", "wrap_to_pi", "to_vertical_plane", "VerticalPlane",
-    "reconstruct_flight", "FlightReport",
-    "checkerboard_corners", "calibrate_checkerboard", "CheckerboardCalibration",
-    "PAPER_BOARD_INNER", "PAPER_SQUARE_M", "VERTICAL_BOARD", "FLAT_BOARD",
-    "MAX_GAP_FRAMES", "MIN_RUN_FRAMES", "VISION_HINT",
+    "dlt_calibrate",
+    "dlt_project",
+    "dlt_to_matrix",
+    "matrix_to_dlt",
+    "flip_dlt_y",
+    "triangulate",
+    "smooth",
+    "Smoothed",
+    "flight_angles",
+    "wrap_to_pi",
+    "to_vertical_plane",
+    "VerticalPlane",
+    "reconstruct_flight",
+    "FlightReport",
+    "checkerboard_corners",
+    "calibrate_checkerboard",
+    "CheckerboardCalibration",
+    "PAPER_BOARD_INNER",
+    "PAPER_SQUARE_M",
+    "VERTICAL_BOARD",
+    "FLAT_BOARD",
+    "MAX_GAP_FRAMES",
+    "MIN_RUN_FRAMES",
+    "VISION_HINT",
 ]

@@ -9,6 +9,7 @@ import numpy as np
 from .dlt import _points
 from .smoothing import MAX_GAP_FRAMES, _frame_numbers, smooth
 
+
 def wrap_to_pi(a):
     """Wrap angles [rad] into (-pi, pi]; NaN stays NaN.
 
@@ -35,10 +36,12 @@ class VerticalPlane:
             raise ValueError(f"points must have shape (..., 3), got {p.shape}")
         d = p[..., :2] - self.origin_xy
         ax, ay = self.axis_xy
-        return np.stack([d[..., 0] * ax + d[..., 1] * ay, -d[..., 0] * ay + d[..., 1] * ax, p[..., 2]], axis=-1)
+        return np.stack(
+            [d[..., 0] * ax + d[..., 1] * ay, -d[..., 0] * ay + d[..., 1] * ax, p[..., 2]], axis=-1
+        )
 
     def signed_horizontal(self, vectors) -> np.ndarray:
-        """Horizontal length sqrt(dx^2 + dy^2) of vectors (..., 3), negative when pointing backwards along x'."""
+        """Horizontal length sqrt(dx^2 + dy^2) of vectors (..., 3); negative when pointing back along x'."""
         v = np.asarray(vectors, dtype=np.float64)
         length = np.hypot(v[..., 0], v[..., 1])
         along = v[..., 0] * self.axis_xy[0] + v[..., 1] * self.axis_xy[1]
@@ -59,12 +62,16 @@ def to_vertical_plane(root) -> tuple[np.ndarray, VerticalPlane]:
     root = _points("root", root, 3, allow_nan=True)
     good = root[np.all(np.isfinite(root), axis=1)]
     if good.shape[0] < 2:
-        raise ValueError(f"root: needs at least 2 valid frames to find the flight direction, got {good.shape[0]}")
+        raise ValueError(
+            f"root: needs at least 2 valid frames to find the flight direction, got {good.shape[0]}"
+        )
     xy = good[:, :2]
     centred = xy - xy.mean(axis=0)
     evals, evecs = np.linalg.eigh(centred.T @ centred / xy.shape[0])
     if evals[-1] <= 1e-12:
-        raise ValueError("root: the track has no horizontal motion, so x' (the flight direction) is undefined")
+        raise ValueError(
+            "root: the track has no horizontal motion, so x' (the flight direction) is undefined"
+        )
     axis = evecs[:, -1]
     if np.dot(xy[-1] - xy[0], axis) < 0:
         axis = -axis
@@ -91,7 +98,11 @@ def _flight_path_angle(t, plane: VerticalPlane, root: np.ndarray, method: str, m
 
 
 def flight_angles(
-    t, root, lead, trail, *,
+    t,
+    root,
+    lead,
+    trail,
+    *,
     phi_method: str = "spline",
     theta_method: str = "spline",
     plane: VerticalPlane | None = None,
@@ -124,8 +135,10 @@ def flight_angles(
     trail = _points("trail", trail, 3, allow_nan=True)
     t, _, _ = _frame_numbers(t)
     if not (root.shape[0] == lead.shape[0] == trail.shape[0] == t.size):
-        raise ValueError(f"t, root, lead and trail must have the same number of frames, got "
-                         f"{t.size}, {root.shape[0]}, {lead.shape[0]}, {trail.shape[0]}")
+        raise ValueError(
+            f"t, root, lead and trail must have the same number of frames, got "
+            f"{t.size}, {root.shape[0]}, {lead.shape[0]}, {trail.shape[0]}"
+        )
     if plane is None:
         plane = to_vertical_plane(root)[1]
     chord = lead - trail

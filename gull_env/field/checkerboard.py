@@ -35,7 +35,9 @@ def checkerboard_corners(inner=PAPER_BOARD_INNER, square_m: float = PAPER_SQUARE
     try:
         nx, ny = (int(v) for v in inner)
     except (TypeError, ValueError):
-        raise ValueError(f"inner must be a pair (corners per row, corners per column), got {inner!r}") from None
+        raise ValueError(
+            f"inner must be a pair (corners per row, corners per column), got {inner!r}"
+        ) from None
     if nx < 2 or ny < 2 or tuple(inner) != (nx, ny):
         raise ValueError(f"inner must be two integers >= 2, got {inner!r}")
     if not (isinstance(square_m, (int, float)) and math.isfinite(square_m) and square_m > 0):
@@ -61,7 +63,8 @@ class CheckerboardCalibration(NamedTuple):
 
 
 def calibrate_checkerboard(
-    image_pairs, *,
+    image_pairs,
+    *,
     inner=PAPER_BOARD_INNER,
     square_m: float = PAPER_SQUARE_M,
     reference: int = 0,
@@ -89,7 +92,43 @@ def calibrate_checkerboard(
     if B.shape != (3, 3) or not np.allclose(B @ B.T, np.eye(3), atol=1e-6) or np.linalg.det(B) < 0:
         raise ValueError("board_to_world must be a 3x3 rotation matrix (orthonormal, det +1)")
     corners = checkerboard_corners(inner, square_m).astype(np.float32)
-    pattern = tuple(int(v) for v in inner)
+    found, kept, sizes = _find_corners(cv2, image_pairs, tuple(int(v) for v in inner))
+    if reference not in kept:
+        raise ValueError(
+            f"image_pairs[{reference}] (the reference pose) must show the whole board to both cameras"
+        )
+    if len(kept) < 3:
+        raise ValueError(f"only {len(kept)} image pairs show the whole board to both cameras; use at least 3")
+    r = kept.index(reference)
+    Ls, rms = [], []
+    for cam in range(2):
+        img_pts = [views[cam].astype(np.float32) for views in found]
+        err, K, _dist, rvecs, tvecs = cv2.calibrateCamera(
+            [corners] * len(img_pts), img_pts, sizes[cam], None, None
+        )
+        R, _ = cv2.Rodrigues(rvecs[r])
+        P = K @ np.c_[R @ B.T, np.asarray(tvecs[r], dtype=np.float64).reshape(3)]
+        flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, float(sizes[cam][1])], [0.0, 0.0, 1.0]])
+        Ls.append(matrix_to_dlt(flip @ P))
+        rms.append(float(err))
+    Ls = np.array(Ls)
+    # both cameras must put the reference corners where the board is: catches a flipped corner order
+    uv = np.stack([found[r][cam] * [1.0, -1.0] + [0.0, float(sizes[cam][1])] for cam in range(2)])
+    xyz, _ = triangulate(Ls, uv)
+    miss = float(np.nanmean(np.linalg.norm(xyz - corners.astype(np.float64) @ B.T, axis=1)))
+    if not miss < 0.5 * square_m:
+        raise ValueError(
+            f"image_pairs[{reference}]: the two cameras disagree on the reference board by "
+            f"{miss:.3f} m on average; they must see it the same way up (same first corner)"
+        )
+    return CheckerboardCalibration(L=Ls, rms_px=np.array(rms), n_pairs=len(kept))
+
+
+def _find_corners(cv2, image_pairs, pattern) -> tuple[list[list[np.ndarray]], list[int], list]:
+    """Sub-pixel corners of every pair whose two images both show the whole board.
+
+    Returns (corners per kept pair and camera, indices of the kept pairs, image size per camera).
+    """
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
     found: list[list[np.ndarray]] = []
     kept: list[int] = []
@@ -105,7 +144,9 @@ def calibrate_checkerboard(
             if sizes[cam] is None:
                 sizes[cam] = img.shape[::-1]  # (width, height)
             elif img.shape[::-1] != sizes[cam]:
-                raise ValueError(f"{path}: image size {img.shape[::-1]} differs from camera {cam + 1}'s first image")
+                raise ValueError(
+                    f"{path}: image size {img.shape[::-1]} differs from camera {cam + 1}'s first image"
+                )
             ok, pts = cv2.findChessboardCorners(img, pattern)
             if not ok:
                 break
@@ -113,26 +154,4 @@ def calibrate_checkerboard(
         if len(views) == 2:
             found.append(views)
             kept.append(k)
-    if reference not in kept:
-        raise ValueError(f"image_pairs[{reference}] (the reference pose) must show the whole board to both cameras")
-    if len(kept) < 3:
-        raise ValueError(f"only {len(kept)} image pairs show the whole board to both cameras; use at least 3")
-    r = kept.index(reference)
-    Ls, rms = [], []
-    for cam in range(2):
-        img_pts = [views[cam].astype(np.float32) for views in found]
-        err, K, _dist, rvecs, tvecs = cv2.calibrateCamera([corners] * len(img_pts), img_pts, sizes[cam], None, None)
-        R, _ = cv2.Rodrigues(rvecs[r])
-        P = K @ np.c_[R @ B.T, np.asarray(tvecs[r], dtype=np.float64).reshape(3)]
-        flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, float(sizes[cam][1])], [0.0, 0.0, 1.0]])
-        Ls.append(matrix_to_dlt(flip @ P))
-        rms.append(float(err))
-    Ls = np.array(Ls)
-    # both cameras must put the reference corners where the board is: catches a flipped corner order
-    uv = np.stack([found[r][cam] * [1.0, -1.0] + [0.0, float(sizes[cam][1])] for cam in range(2)])
-    xyz, _ = triangulate(Ls, uv)
-    miss = float(np.nanmean(np.linalg.norm(xyz - corners.astype(np.float64) @ B.T, axis=1)))
-    if not miss < 0.5 * square_m:
-        raise ValueError(f"image_pairs[{reference}]: the two cameras disagree on the reference board by "
-                         f"{miss:.3f} m on average; they must see it the same way up (same first corner)")
-    return CheckerboardCalibration(L=Ls, rms_px=np.array(rms), n_pairs=len(kept))
+    return found, kept, sizes

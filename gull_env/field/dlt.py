@@ -53,8 +53,10 @@ def matrix_to_dlt(P) -> np.ndarray:
         raise ValueError(f"camera matrix must be a finite 3x4 array, got shape {P.shape}")
     scale = P[2, 3]
     if abs(scale) <= 1e-12 * np.abs(P).max():
-        raise ValueError("camera matrix has P[2, 3] = 0 (world origin in the camera's focal plane); "
-                         "move the world origin to express it as 11 DLT coefficients")
+        raise ValueError(
+            "camera matrix has P[2, 3] = 0 (world origin in the camera's focal plane); "
+            "move the world origin to express it as 11 DLT coefficients"
+        )
     return (P / scale).ravel()[:11]
 
 
@@ -86,11 +88,16 @@ def _similarity(points: np.ndarray) -> np.ndarray:
 def _check_not_coplanar(xyz: np.ndarray) -> None:
     spread = np.linalg.svd(xyz - xyz.mean(axis=0), compute_uv=False)
     if spread[0] == 0.0 or spread[2] < COPLANAR_RATIO * spread[0]:
-        kind = "collinear or coincident" if spread[0] == 0.0 or spread[1] < COPLANAR_RATIO * spread[0] else "coplanar"
+        kind = (
+            "collinear or coincident"
+            if spread[0] == 0.0 or spread[1] < COPLANAR_RATIO * spread[0]
+            else "coplanar"
+        )
         raise ValueError(
             f"xyz: the calibration points are {kind} (principal spreads {spread[0]:.3g}, {spread[1]:.3g}, "
             f"{spread[2]:.3g} m); the 11-coefficient DLT needs a 3-D object, e.g. a checkerboard at "
-            "two or more poses")
+            "two or more poses"
+        )
 
 
 def dlt_calibrate(xyz, uv) -> tuple[np.ndarray, float]:
@@ -149,8 +156,10 @@ def dlt_project(L, xyz) -> np.ndarray:
 def _camera_stack(Ls) -> np.ndarray:
     Ls = np.asarray(Ls, dtype=np.float64)
     if Ls.ndim != 2 or Ls.shape[1] != 11:
-        raise ValueError(f"Ls must have shape (n_cameras, 11), got {Ls.shape} "
-                         "(a DLTdv coefficient file is 11 x n_cameras: transpose it, or use read_dlt_coefficients)")
+        raise ValueError(
+            f"Ls must have shape (n_cameras, 11), got {Ls.shape} "
+            "(a DLTdv coefficient file is 11 x n_cameras: transpose it, or use read_dlt_coefficients)"
+        )
     if Ls.shape[0] < 2:
         raise ValueError(f"triangulation needs at least 2 cameras, got {Ls.shape[0]}")
     if not np.all(np.isfinite(Ls)):

@@ -7,7 +7,6 @@ from typing import NamedTuple
 import numpy as np
 from scipy.interpolate import make_smoothing_spline
 
-
 #: Longest run of missing frames [frames] that :func:`smooth` bridges by the spline.
 MAX_GAP_FRAMES = 3
 #: Fewest frames in a run that :func:`smooth` fits (``make_smoothing_spline`` needs 5).

@@ -36,8 +36,15 @@ import numpy as np
 from ..core.checks import refuse_overwrite
 
 __all__ = [
-    "Track2D", "read_umatracker", "write_umatracker", "read_dltdv_xypts", "write_dltdv_xypts",
-    "read_dlt_coefficients", "write_dlt_coefficients", "check_same_frames", "flip_y",
+    "Track2D",
+    "read_umatracker",
+    "write_umatracker",
+    "read_dltdv_xypts",
+    "write_dltdv_xypts",
+    "read_dlt_coefficients",
+    "write_dlt_coefficients",
+    "check_same_frames",
+    "flip_y",
 ]
 
 Y_ORIGINS = ("top", "bottom")
@@ -107,7 +114,9 @@ def _coordinate(path: Path, lineno: int, column: str, cell: str) -> float:
     except ValueError:
         raise ValueError(f"{path}: line {lineno}, column '{column}': {cell!r} is not a number") from None
     if not math.isfinite(value):
-        raise ValueError(f"{path}: line {lineno}, column '{column}': {cell!r} is not finite (use NaN for missing)")
+        raise ValueError(
+            f"{path}: line {lineno}, column '{column}': {cell!r} is not finite (use NaN for missing)"
+        )
     return value
 
 
@@ -115,7 +124,9 @@ def _frame_index(path: Path, lineno: int, column: str, cell: str) -> int:
     try:
         value = float(cell)
     except ValueError:
-        raise ValueError(f"{path}: line {lineno}, column '{column}': frame index {cell!r} is not a number") from None
+        raise ValueError(
+            f"{path}: line {lineno}, column '{column}': frame index {cell!r} is not a number"
+        ) from None
     if not (math.isfinite(value) and value == int(value)):
         raise ValueError(f"{path}: line {lineno}, column '{column}': frame index {cell!r} is not an integer")
     return int(value)
@@ -152,17 +163,22 @@ def read_umatracker(path, *, y_origin: str = "top", image_height: float = 1080) 
         raise ValueError(f"{path}: empty file (need a header 'position,x0,y0,x1,y1,...')") from None
     n_points = (len(header) - 1) // 2
     if n_points < 1 or len(header) % 2 != 1 or header != _umatracker_header(n_points):
-        raise ValueError(f"{path}: line {lineno}: header must be 'position,x0,y0,x1,y1,...' "
-                         f"(UMATracker *-position.csv), got {','.join(header)!r}")
+        raise ValueError(
+            f"{path}: line {lineno}: header must be 'position,x0,y0,x1,y1,...' "
+            f"(UMATracker *-position.csv), got {','.join(header)!r}"
+        )
     frames, values, lines = [], [], []
     for lineno, cells in rows:
         _check_width(path, lineno, cells, header)
         frame = _frame_index(path, lineno, header[0], cells[0])
         if frames and frame <= frames[-1]:
-            raise ValueError(f"{path}: line {lineno}: frame {frame} does not follow frame {frames[-1]} "
-                             "(frame indices must increase)")
+            raise ValueError(
+                f"{path}: line {lineno}: frame {frame} does not follow frame {frames[-1]} "
+                "(frame indices must increase)"
+            )
         frames.append(frame)
-        values.append([_coordinate(path, lineno, col, cell) for col, cell in zip(header[1:], cells[1:])])
+        cols = zip(header[1:], cells[1:], strict=True)
+        values.append([_coordinate(path, lineno, col, cell) for col, cell in cols])
         lines.append(lineno)
     if not frames:
         raise ValueError(f"{path}: no data rows after the header")
@@ -172,8 +188,9 @@ def read_umatracker(path, *, y_origin: str = "top", image_height: float = 1080) 
     return Track2D(path=str(path), frames=np.array(frames, dtype=np.int64), uv=uv, lines=np.array(lines))
 
 
-def write_umatracker(path, frames, uv, *, y_origin: str = "top", image_height: float = 1080,
-                     overwrite: bool = False) -> Path:
+def write_umatracker(
+    path, frames, uv, *, y_origin: str = "top", image_height: float = 1080, overwrite: bool = False
+) -> Path:
     """Write one camera's tracks in UMATracker's format (``uv`` (N, P, 2), bottom-left origin)."""
     path = Path(path)
     h = _check_convention(y_origin, image_height)
@@ -185,7 +202,7 @@ def write_umatracker(path, frames, uv, *, y_origin: str = "top", image_height: f
     if y_origin == "top":
         uv = flip_y(uv, h)
     lines = [",".join(_umatracker_header(uv.shape[1]))]
-    for f, row in zip(frames, uv.reshape(uv.shape[0], -1)):
+    for f, row in zip(frames, uv.reshape(uv.shape[0], -1), strict=True):
         lines.append(",".join([str(int(f))] + [_fmt(v) for v in row]))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -200,20 +217,29 @@ def check_same_frames(*tracks: Track2D) -> None:
         differ = np.flatnonzero(ref.frames[:n] != other.frames[:n])
         if differ.size:
             i = int(differ[0])
-            raise ValueError(f"{other.path}: line {other.lines[i]}: frame {other.frames[i]}, but line "
-                             f"{ref.lines[i]} of {ref.path} is frame {ref.frames[i]}; "
-                             "the cameras' tracks must list the same frames")
+            raise ValueError(
+                f"{other.path}: line {other.lines[i]}: frame {other.frames[i]}, but line "
+                f"{ref.lines[i]} of {ref.path} is frame {ref.frames[i]}; "
+                "the cameras' tracks must list the same frames"
+            )
         if ref.n_frames != other.n_frames:
             longer, shorter = (ref, other) if ref.n_frames > other.n_frames else (other, ref)
-            raise ValueError(f"{longer.path}: line {longer.lines[n]}: frame {longer.frames[n]} is not in "
-                             f"{shorter.path} (mismatched frame counts: {longer.n_frames} vs {shorter.n_frames})")
+            raise ValueError(
+                f"{longer.path}: line {longer.lines[n]}: frame {longer.frames[n]} is not in "
+                f"{shorter.path} (mismatched frame counts: {longer.n_frames} vs {shorter.n_frames})"
+            )
 
 
 # --------------------------------------------------------------------------- DLTdv
 
 
 def _xypts_header(n_points: int, n_cameras: int) -> list[str]:
-    return [f"pt{p}_cam{c}_{axis}" for p in range(1, n_points + 1) for c in range(1, n_cameras + 1) for axis in "XY"]
+    return [
+        f"pt{p}_cam{c}_{axis}"
+        for p in range(1, n_points + 1)
+        for c in range(1, n_cameras + 1)
+        for axis in "XY"
+    ]
 
 
 _XYPTS_CELL = re.compile(r"pt(\d+)_cam(\d+)_[XY]$")
@@ -234,17 +260,21 @@ def read_dltdv_xypts(path, *, y_origin: str = "bottom", image_height: float = 10
     parsed = [_XYPTS_CELL.match(c) for c in header]
     if not all(parsed):
         bad = header[[m is None for m in parsed].index(True)]
-        raise ValueError(f"{path}: line {lineno}: header must be DLTdv's 'pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,...', "
-                         f"got cell {bad!r}")
+        raise ValueError(
+            f"{path}: line {lineno}: header must be DLTdv's 'pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,...', "
+            f"got cell {bad!r}"
+        )
     n_points = max(int(m.group(1)) for m in parsed)
     n_cameras = max(int(m.group(2)) for m in parsed)
     if header != _xypts_header(n_points, n_cameras):
-        raise ValueError(f"{path}: line {lineno}: header must list pt1..pt{n_points} x cam1..cam{n_cameras} "
-                         "in DLTdv's order (pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,...)")
+        raise ValueError(
+            f"{path}: line {lineno}: header must list pt1..pt{n_points} x cam1..cam{n_cameras} "
+            "in DLTdv's order (pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,...)"
+        )
     values, lines = [], []
     for lineno, cells in rows:
         _check_width(path, lineno, cells, header)
-        values.append([_coordinate(path, lineno, col, cell) for col, cell in zip(header, cells)])
+        values.append([_coordinate(path, lineno, col, cell) for col, cell in zip(header, cells, strict=True)])
         lines.append(lineno)
     if not values:
         raise ValueError(f"{path}: no data rows after the header")
@@ -252,12 +282,17 @@ def read_dltdv_xypts(path, *, y_origin: str = "bottom", image_height: float = 10
     uv = np.array(values, dtype=np.float64).reshape(n, n_points, n_cameras, 2).transpose(2, 0, 1, 3)
     if y_origin == "top":
         uv = flip_y(uv, h)
-    return Track2D(path=str(path), frames=np.arange(n, dtype=np.int64), uv=np.ascontiguousarray(uv),
-                   lines=np.array(lines))
+    return Track2D(
+        path=str(path),
+        frames=np.arange(n, dtype=np.int64),
+        uv=np.ascontiguousarray(uv),
+        lines=np.array(lines),
+    )
 
 
-def write_dltdv_xypts(path, uv, *, y_origin: str = "bottom", image_height: float = 1080,
-                      overwrite: bool = False) -> Path:
+def write_dltdv_xypts(
+    path, uv, *, y_origin: str = "bottom", image_height: float = 1080, overwrite: bool = False
+) -> Path:
     """Write (K, N, P, 2) pixels (bottom-left origin) as a DLTdv ``xypts.csv``."""
     path = Path(path)
     h = _check_convention(y_origin, image_height)
@@ -290,23 +325,31 @@ def read_dlt_coefficients(path) -> np.ndarray:
         if width is None:
             width, first = len(cells), lineno
         elif len(cells) != width:
-            raise ValueError(f"{path}: line {lineno} has {len(cells)} cells, line {first} has {width} "
-                             "(one column per camera)")
+            raise ValueError(
+                f"{path}: line {lineno} has {len(cells)} cells, line {first} has {width} "
+                "(one column per camera)"
+            )
         row = []
         for k, cell in enumerate(cells):
             try:
                 value = float(cell)
             except ValueError:
-                raise ValueError(f"{path}: line {lineno}, camera {k + 1}: {cell!r} is not a number "
-                                 "(a DLT coefficient file has no header)") from None
+                raise ValueError(
+                    f"{path}: line {lineno}, camera {k + 1}: {cell!r} is not a number "
+                    "(a DLT coefficient file has no header)"
+                ) from None
             if not math.isfinite(value):
                 raise ValueError(f"{path}: line {lineno}, camera {k + 1}: coefficient {cell!r} is not finite")
             row.append(value)
         table.append(row)
         if len(table) > 11:
-            raise ValueError(f"{path}: line {lineno}: more than 11 rows (need L1..L11, one column per camera)")
+            raise ValueError(
+                f"{path}: line {lineno}: more than 11 rows (need L1..L11, one column per camera)"
+            )
     if len(table) != 11:
-        raise ValueError(f"{path}: has {len(table)} rows of coefficients, need 11 (L1..L11, one column per camera)")
+        raise ValueError(
+            f"{path}: has {len(table)} rows of coefficients, need 11 (L1..L11, one column per camera)"
+        )
     return np.array(table, dtype=np.float64).T.copy()
 
 

@@ -41,7 +41,11 @@ def _longest_run(ok: np.ndarray) -> tuple[int, int]:
 
 
 def reconstruct_flight(
-    t, root, lead, trail, *,
+    t,
+    root,
+    lead,
+    trail,
+    *,
     phi_method: str = "spline",
     theta_method: str = "spline",
     max_gap: int = MAX_GAP_FRAMES,
@@ -60,18 +64,27 @@ def reconstruct_flight(
     root = _points("root", root, 3, allow_nan=True)
     root_s = smooth(t, root, max_gap=max_gap).values
     plane_pts, plane = to_vertical_plane(root_s)
-    theta, phi, alpha = flight_angles(t, root, lead, trail, phi_method=phi_method, theta_method=theta_method,
-                                      plane=plane, max_gap=max_gap)
+    theta, phi, alpha = flight_angles(
+        t, root, lead, trail, phi_method=phi_method, theta_method=theta_method, plane=plane, max_gap=max_gap
+    )
     ok = np.all(np.isfinite(plane_pts), axis=1) & np.isfinite(theta) & np.isfinite(phi)
     first, last = _longest_run(ok)
     n_usable = last - first + 1
     if n_usable < 4:
-        raise ValueError(f"only {max(n_usable, 0)} consecutive frames have root, leading and trailing edge "
-                         f"in both cameras (of {t.size}); a flight needs at least 4")
+        raise ValueError(
+            f"only {max(n_usable, 0)} consecutive frames have root, leading and trailing edge "
+            f"in both cameras (of {t.size}); a flight needs at least 4"
+        )
     keep = slice(first, last + 1)
     flight = Flight(
-        t=t[keep] - t[first], x=plane_pts[keep, 0] - plane_pts[first, 0], z=plane_pts[keep, 2],
-        theta=theta[keep], phi=phi[keep], alpha=alpha[keep], source=source, comments=tuple(comments),
+        t=t[keep] - t[first],
+        x=plane_pts[keep, 0] - plane_pts[first, 0],
+        z=plane_pts[keep, 2],
+        theta=theta[keep],
+        phi=phi[keep],
+        alpha=alpha[keep],
+        source=source,
+        comments=tuple(comments),
     )
     lateral = float(np.sqrt(np.mean(plane_pts[keep, 1] ** 2)))
     return flight, FlightReport(n_frames=int(t.size), first=int(first), last=int(last), lateral_rms_m=lateral)

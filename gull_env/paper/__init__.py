@@ -1,1 +1,4 @@
-"""The paper's analysis (Sec. 3.2): the sweep, `gull reproduce`, its figures, and the reference-flight generator."""
+"""The paper's analysis (Sec. 3.2): the sweep, `gull reproduce`, its figures, the reference-flight generator.
+
+It reads flights and runs the core; it never imports the environments.
+"""

@@ -22,13 +22,23 @@ __all__ = ["reproduce", "EXAMPLE_POINTS", "OUTPUT_FILES"]
 #: The paper's Fig. 9A-C examples (C_l_max, C_d_max).
 EXAMPLE_POINTS = ((1.0, 5.0), (5.0, 5.0), (9.0, 5.0))
 OUTPUT_FILES = (
-    "summary.json", "sweep.csv", "fig07_trajectory.png", "fig08_alpha.png",
-    "fig09abc_patterns.png", "fig09d_bifurcation.png", "fig10_J_map.png", "fig11_fit.png",
+    "summary.json",
+    "sweep.csv",
+    "fig07_trajectory.png",
+    "fig08_alpha.png",
+    "fig09abc_patterns.png",
+    "fig09d_bifurcation.png",
+    "fig10_J_map.png",
+    "fig11_fit.png",
 )
 
 
 def _label(flight: Flight) -> str:
-    return "reference flight (reconstruction, not measured data)" if flight.is_reconstruction else f"flight {flight.source}"
+    return (
+        "reference flight (reconstruction, not measured data)"
+        if flight.is_reconstruction
+        else f"flight {flight.source}"
+    )
 
 
 def _is_reference(flight: Flight) -> bool:
@@ -72,57 +82,93 @@ def reproduce(
         v0 = TABLE1_V0_MPS if _is_reference(flight) else flight.v0
     timings: dict[str, float] = {}
 
-    bar = tqdm(total=3 + (len(OUTPUT_FILES) - 2 if figures else 0), desc="gull reproduce", disable=not progress, unit="task")
+    bar = tqdm(
+        total=3 + (len(OUTPUT_FILES) - 2 if figures else 0),
+        desc="gull reproduce",
+        disable=not progress,
+        unit="task",
+    )
     t0 = time.perf_counter()
     result = sweep(flight, dt=dt, v0=v0, params=params)
     timings["sweep_s"] = time.perf_counter() - t0
     bar.update()
 
     t0 = time.perf_counter()
-    duration = result.duration_s
     alpha = lambda tau: flight.alpha_at(flight.t[0] + tau)  # noqa: E731
     models = [PaperCoefficients(*result.best_fit)] + [PaperCoefficients(cl, cd) for cl, cd in EXAMPLE_POINTS]
-    traj = simulate(alpha, models, params, v0=v0, duration=duration, dt=dt, x0=flight.x[0], z0=flight.z[0])
+    traj = simulate(
+        alpha, models, params, v0=v0, duration=result.duration_s, dt=dt, x0=flight.x[0], z0=flight.z[0]
+    )
     timings["simulate_s"] = time.perf_counter() - t0
-    x_land, z_land = flight.landing_point
-    overshoot = float(traj.x[0, -1] - x_land)
-    summary = {
-        "flight": {"source": flight.source, "is_reconstruction": flight.is_reconstruction,
-                   "n_frames": flight.n_frames, "duration_s": flight.duration_s,
-                   "landing_point_m": [x_land, z_land]},
-        "model": {"coefficients": "paper", "rho_kgpm3": params.rho_kgpm3, "wing_area_m2": params.wing_area_m2,
-                  "mass_kg": params.mass_kg, "g_mps2": params.g_mps2, "v0_mps": list(v0),
-                  "dt_s": dt, "duration_s": duration, "n_steps": int(round(duration / dt))},
-        "best_fit": {"cl_max": result.best_fit[0], "cd_max": result.best_fit[1], "J": result.best_J},
-        "patterns": {f"{cl:.1f},{cd:.1f}": _pattern_or_sim(result, cl, cd, traj.vx[i + 1], traj.vz[i + 1])
-                     for i, (cl, cd) in enumerate(EXAMPLE_POINTS)},
-        "pattern_counts": result.pattern_counts(),
-        "overshoot_m": overshoot,
-        "best_fit_end_m": [float(traj.x[0, -1]), float(traj.z[0, -1])],
-        "timings_s": timings,
-    }
+    summary = _summary(flight, result, traj, params, v0, dt, timings)
     bar.update()
     _write_sweep_csv(out / "sweep.csv", result)
     bar.update()
     if figures:
         t0 = time.perf_counter()
-        from . import figures as figs
-
-        for name, fn in (
-            ("fig07_trajectory.png", lambda p: figs.trajectory_figure(p, flight, _label(flight))),
-            ("fig08_alpha.png", lambda p: figs.alpha_figure(p, flight, _label(flight))),
-            ("fig09abc_patterns.png", lambda p: figs.patterns_figure(p, traj, EXAMPLE_POINTS, summary["patterns"], flight, _label(flight))),
-            ("fig09d_bifurcation.png", lambda p: figs.bifurcation_figure(p, result, _label(flight))),
-            ("fig10_J_map.png", lambda p: figs.j_map_figure(p, result, _label(flight))),
-            ("fig11_fit.png", lambda p: figs.fit_figure(p, flight, traj, result, overshoot, _label(flight))),
-        ):
-            fn(out / name)
-            bar.update()
+        _write_figures(out, flight, traj, result, summary, bar)
         timings["figures_s"] = time.perf_counter() - t0
     bar.close()
     timings["total_s"] = time.perf_counter() - t_start
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return summary
+
+
+def _summary(
+    flight: Flight, result: SweepResult, traj, params: GullParams, v0, dt: float, timings: dict
+) -> dict:
+    """The summary of a run: the flight, the model, the fit, the patterns and the overshoot."""
+    duration = result.duration_s
+    x_land, z_land = flight.landing_point
+    return {
+        "flight": {
+            "source": flight.source,
+            "is_reconstruction": flight.is_reconstruction,
+            "n_frames": flight.n_frames,
+            "duration_s": flight.duration_s,
+            "landing_point_m": [x_land, z_land],
+        },
+        "model": {
+            "coefficients": "paper",
+            "rho_kgpm3": params.rho_kgpm3,
+            "wing_area_m2": params.wing_area_m2,
+            "mass_kg": params.mass_kg,
+            "g_mps2": params.g_mps2,
+            "v0_mps": list(v0),
+            "dt_s": dt,
+            "duration_s": duration,
+            "n_steps": int(round(duration / dt)),
+        },
+        "best_fit": {"cl_max": result.best_fit[0], "cd_max": result.best_fit[1], "J": result.best_J},
+        "patterns": {
+            f"{cl:.1f},{cd:.1f}": _pattern_or_sim(result, cl, cd, traj.vx[i + 1], traj.vz[i + 1])
+            for i, (cl, cd) in enumerate(EXAMPLE_POINTS)
+        },
+        "pattern_counts": result.pattern_counts(),
+        "overshoot_m": float(traj.x[0, -1] - x_land),
+        "best_fit_end_m": [float(traj.x[0, -1]), float(traj.z[0, -1])],
+        "timings_s": timings,
+    }
+
+
+def _write_figures(out: Path, flight: Flight, traj, result: SweepResult, summary: dict, bar) -> None:
+    from . import figures as figs
+
+    label = _label(flight)
+    overshoot = summary["overshoot_m"]
+    for name, fn in (
+        ("fig07_trajectory.png", lambda p: figs.trajectory_figure(p, flight, label)),
+        ("fig08_alpha.png", lambda p: figs.alpha_figure(p, flight, label)),
+        (
+            "fig09abc_patterns.png",
+            lambda p: figs.patterns_figure(p, traj, EXAMPLE_POINTS, summary["patterns"], flight, label),
+        ),
+        ("fig09d_bifurcation.png", lambda p: figs.bifurcation_figure(p, result, label)),
+        ("fig10_J_map.png", lambda p: figs.j_map_figure(p, result, label)),
+        ("fig11_fit.png", lambda p: figs.fit_figure(p, flight, traj, result, overshoot, label)),
+    ):
+        fn(out / name)
+        bar.update()
 
 
 def _pattern_or_sim(result: SweepResult, cl, cd, vx, vz) -> str:
@@ -139,20 +185,39 @@ def _write_sweep_csv(path: Path, r: SweepResult) -> None:
         for i, cl in enumerate(r.cl_max):
             for j, cd in enumerate(r.cd_max):
                 fs = r.final_state[i, j]
-                w.writerow([f"{cl:g}", f"{cd:g}", r.pattern[i, j], f"{r.J[i, j]:.6f}",
-                            f"{fs[0]:.6f}", f"{fs[1]:.6f}", f"{fs[2]:.6f}", f"{fs[3]:.6f}"])
+                w.writerow(
+                    [
+                        f"{cl:g}",
+                        f"{cd:g}",
+                        r.pattern[i, j],
+                        f"{r.J[i, j]:.6f}",
+                        f"{fs[0]:.6f}",
+                        f"{fs[1]:.6f}",
+                        f"{fs[2]:.6f}",
+                        f"{fs[3]:.6f}",
+                    ]
+                )
 
 
 def format_summary(summary: dict) -> str:
     """A short plain-text table of the results."""
     bf = summary["best_fit"]
     rows = [
-        ("flight", summary["flight"]["source"] + (" (reconstruction)" if summary["flight"]["is_reconstruction"] else "")),
+        (
+            "flight",
+            summary["flight"]["source"]
+            + (" (reconstruction)" if summary["flight"]["is_reconstruction"] else ""),
+        ),
         ("best fit (C_l_max, C_d_max)", f"({bf['cl_max']:.2f}, {bf['cd_max']:.2f})   J = {bf['J']:.4f} m"),
     ]
     rows += [(f"pattern at ({k})", v) for k, v in summary["patterns"].items()]
     rows.append(("pattern counts", ", ".join(f"{k} {v}" for k, v in summary["pattern_counts"].items())))
-    rows.append(("best fit passes landing point by", f"{summary['overshoot_m']:+.3f} m at t = {summary['model']['duration_s']:.2f} s"))
+    rows.append(
+        (
+            "best fit passes landing point by",
+            f"{summary['overshoot_m']:+.3f} m at t = {summary['model']['duration_s']:.2f} s",
+        )
+    )
     rows.append(("timings", ", ".join(f"{k} {v:.3f}" for k, v in summary["timings_s"].items())))
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..core.coefficients import PAPER, _coefficients_array
+from ..core.constants import ALPHA_STALL_RAD, FLIGHT_DURATION_S, SIM_DT_S
 from ..core.params import GullParams
 from ..core.physics import n_steps_for, rk4_step, stage_times
 
@@ -135,7 +136,12 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
         st = np.empty(8 * _LANES)
         for j in range(_LANES):
             b = min(blk * _LANES + j, n_traj - 1)
-            st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = state0[0], state0[1], state0[2], state0[3]
+            st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = (
+                state0[0],
+                state0[1],
+                state0[2],
+                state0[3],
+            )
             st[4 * _LANES + j] = cls[b]
             st[5 * _LANES + j] = cds[b]
             st[6 * _LANES + j] = state0[2]
@@ -150,9 +156,25 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
                 sl = st[4 * _LANES + j]
                 sd = st[5 * _LANES + j]
                 x, z, vx, vz = rk4_step(
-                    st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j], h,
-                    sl * l0, sd * d0 + cd0, sl * lm, sd * dm + cd0, sl * l1, sd * d1 + cd0,
-                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k, g,
+                    st[j],
+                    st[_LANES + j],
+                    st[2 * _LANES + j],
+                    st[3 * _LANES + j],
+                    h,
+                    sl * l0,
+                    sd * d0 + cd0,
+                    sl * lm,
+                    sd * dm + cd0,
+                    sl * l1,
+                    sd * d1 + cd0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    k,
+                    g,
                 )
                 st[j] = x
                 st[_LANES + j] = z
@@ -168,7 +190,9 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
             b = blk * _LANES + j
             if b < n_traj:
                 pattern[b] = 2 if st[6 * _LANES + j] < 0.0 else (1 if st[7 * _LANES + j] > 0.0 else 0)
-                cost[b] = nearest_x_cost(np.ascontiguousarray(path[:, j]), np.ascontiguousarray(path[:, _LANES + j]), xd, zd)
+                cost[b] = nearest_x_cost(
+                    np.ascontiguousarray(path[:, j]), np.ascontiguousarray(path[:, _LANES + j]), xd, zd
+                )
                 for c in range(4):
                     final[b, c] = st[c * _LANES + j]
 
@@ -211,12 +235,12 @@ def sweep(
     flight,
     cl_max=None,
     cd_max=None,
-    dt: float = 0.00015,
+    dt: float = SIM_DT_S,
     *,
     duration: float | None = None,
     v0: tuple[float, float] | None = None,
     params: GullParams = GullParams(),
-    alpha_stall_rad: float = math.pi / 8,
+    alpha_stall_rad: float = ALPHA_STALL_RAD,
     cd0: float = 0.0,
 ) -> SweepResult:
     """Run the paper's sweep of the "paper" model against ``flight``.
@@ -232,7 +256,7 @@ def sweep(
     cd_axis = _grid_axis(paper_grid() if cd_max is None else cd_max, "cd_max")
     PaperCoefficients(1.0, 1.0, alpha_stall_rad, cd0)  # validates alpha_stall_rad and cd0
     if duration is None:
-        duration = min(1.5, round(float(flight.duration_s) / dt) * dt)
+        duration = min(FLIGHT_DURATION_S, round(float(flight.duration_s) / dt) * dt)
     n = n_steps_for(duration, dt)
     if v0 is None:
         v0 = flight.v0
@@ -250,17 +274,34 @@ def sweep(
     final = np.empty((cls.size, 4))
     state0 = np.array([flight.x[0], flight.z[0], v0[0], v0[1]], dtype=np.float64)
     _sweep_kernel(
-        f_l, f_d, float(cd0), cls, cds, state0, float(dt), params.k_per_m, params.g_mps2,
-        np.ascontiguousarray(flight.x, dtype=np.float64), np.ascontiguousarray(flight.z, dtype=np.float64),
-        pattern, cost, final,
+        f_l,
+        f_d,
+        float(cd0),
+        cls,
+        cds,
+        state0,
+        float(dt),
+        params.k_per_m,
+        params.g_mps2,
+        np.ascontiguousarray(flight.x, dtype=np.float64),
+        np.ascontiguousarray(flight.z, dtype=np.float64),
+        pattern,
+        cost,
+        final,
     )
     shape = (cl_axis.size, cd_axis.size)
     J = cost.reshape(shape)
     best = int(np.argmin(cost))
     return SweepResult(
-        cl_max=cl_axis, cd_max=cd_axis,
+        cl_max=cl_axis,
+        cd_max=cd_axis,
         pattern=np.array(PATTERNS, dtype=object)[pattern].reshape(shape).astype(str),
-        pattern_code=pattern.reshape(shape), J=J, final_state=final.reshape(shape + (4,)),
-        best_fit=(float(cls[best]), float(cds[best])), best_J=float(cost[best]),
-        v0=v0, duration_s=float(duration), dt_s=float(dt),
+        pattern_code=pattern.reshape(shape),
+        J=J,
+        final_state=final.reshape(shape + (4,)),
+        best_fit=(float(cls[best]), float(cds[best])),
+        best_J=float(cost[best]),
+        v0=v0,
+        duration_s=float(duration),
+        dt_s=float(dt),
     )

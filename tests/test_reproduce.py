@@ -1,16 +1,9 @@
 import json
-import subprocess
-import sys
 
 import pytest
 
 from gull_env.cli import main
 from gull_env.paper.reproduce import OUTPUT_FILES
-
-
-def test_import_stays_light():
-    code = "import sys, gull_env; bad = [m for m in ('torch', 'stable_baselines3') if m in sys.modules]; print(bad); sys.exit(bool(bad))"
-    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
 def test_gull_reproduce_end_to_end(tmp_path, capsys):

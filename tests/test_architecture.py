@@ -1,0 +1,179 @@
+"""The layout's rules: no import cycle, lower layers never import higher ones, small modules.
+
+The import graph is read from the source (every ``import`` statement, function-level
+ones included), so it also sees the imports that run only when a function is called.
+"""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("gull_env", "agents")
+
+#: rank of each layer: a module may import only modules of a lower rank, or of its own subpackage
+LAYERS = {
+    "gull_env.core": 0,
+    "gull_env.paper": 1,
+    "gull_env.envs": 1,
+    "gull_env.field": 1,
+    "gull_env.control": 2,
+    "gull_env": 3,  # the facade (__init__) and the one-line shims of old module paths
+    "agents": 4,
+    "gull_env.cli": 5,
+}
+MAX_MODULE_LINES = 400
+MAX_FUNCTION_LINES = 80
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in PACKAGES:
+        for path in (ROOT / pkg).rglob("*.py"):
+            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _is_package(name: str) -> bool:
+    return MODULES.get(name, Path()).name == "__init__.py"
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """The project modules that ``name`` imports anywhere in its source."""
+    found = set()
+    package = name if _is_package(name) else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base_parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(base_parts + ([node.module] if node.module else []))
+            else:
+                base = node.module
+            # "from pkg import mod" imports the module pkg.mod when there is one
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base for a in node.names]
+        else:
+            continue
+        found.update(t for t in targets if t in MODULES and t != name)
+    return found
+
+
+GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+
+
+def _layer(name: str) -> tuple[str, int]:
+    best = max((key for key in LAYERS if name == key or name.startswith(key + ".")), key=len)
+    return best, LAYERS[best]
+
+
+def test_the_graph_sees_function_level_imports():
+    # gull_env.cli imports agents only inside the command functions
+    assert "agents.training" in GRAPH["gull_env.cli"]
+    assert "agents.evaluation" in GRAPH["gull_env.cli"]
+
+
+def test_no_import_cycle():
+    state: dict[str, int] = {}  # 1 on the stack, 2 done
+
+    def visit(node, stack):
+        state[node] = 1
+        for nxt in sorted(GRAPH[node]):
+            if state.get(nxt) == 1:
+                cycle = stack[stack.index(nxt) :] + [nxt]
+                pytest.fail("import cycle: " + " -> ".join(cycle))
+            if nxt not in state:
+                visit(nxt, stack + [nxt])
+        state[node] = 2
+
+    for name in sorted(GRAPH):
+        if name not in state:
+            visit(name, [name])
+
+
+def test_no_lower_layer_imports_a_higher_one():
+    bad = []
+    for src, targets in GRAPH.items():
+        src_layer, src_rank = _layer(src)
+        for dst in targets:
+            dst_layer, dst_rank = _layer(dst)
+            if dst_layer != src_layer and dst_rank >= src_rank:
+                bad.append(f"{src} ({src_layer}) imports {dst} ({dst_layer})")
+    assert not bad, "\n".join(bad)
+
+
+def test_evaluation_never_imports_training():
+    def reach(name, seen):
+        for nxt in GRAPH[name]:
+            if nxt not in seen:
+                seen.add(nxt)
+                reach(nxt, seen)
+        return seen
+
+    assert "agents.training" not in reach("agents.evaluation", set())
+    assert "agents.callbacks" not in reach("agents.evaluation", set())
+
+
+def _sources():
+    for pattern in ("gull_env/**/*.py", "agents/**/*.py", "scripts/*.py", "tests/*.py"):
+        yield from sorted(ROOT.glob(pattern))
+
+
+def test_no_module_over_400_lines():
+    long = [
+        f"{p.relative_to(ROOT)}: {n}"
+        for p in _sources()
+        if (n := p.read_text().count("\n")) > MAX_MODULE_LINES
+    ]
+    assert not long, long
+
+
+def test_no_function_over_80_lines_but_documented_numba_kernels():
+    long = []
+    for path in _sources():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                doc = ast.get_docstring(node) or ""
+                kernel = "numba" in path.read_text() and "Parts:" in doc
+                if n > MAX_FUNCTION_LINES and not kernel:
+                    long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {n} lines")
+    assert not long, long
+
+
+def test_import_stays_light():
+    heavy = ("torch", "stable_baselines3", "matplotlib", "pygame")
+    code = f"import sys, gull_env; print([m for m in {heavy!r} if m in sys.modules])"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize(
+    "old",
+    [
+        "gull_env.env",
+        "gull_env.vector_env",
+        "gull_env.kinematics",
+        "gull_env.physics",
+        "gull_env.params",
+        "gull_env.coefficients",
+        "gull_env.flight",
+        "gull_env.reproduce",
+        "gull_env.reconstruction",
+        "gull_env.tracking_io",
+        "gull_env.optimal",
+        "agents.batched",
+    ],
+)
+def test_old_module_paths_still_import(old):
+    code = f"import {old}, gull_env; assert callable(gull_env.sweep), gull_env.sweep"
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,0 +1,237 @@
+"""Training the SB3 agents: hyperparameter files, rl-zoo3 keys, learning curves, thread benchmark."""
+
+import json
+
+import numpy as np
+import pytest
+
+import gull_env  # noqa: F401
+from gull_env.cli import main
+
+
+def _tiny_ppo_conf(tmp_path):
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+    )
+    return conf
+
+
+def test_ppo_training_smoke_run_saves_a_loadable_model(tmp_path):
+    from agents.loading import load_agent
+    from agents.training import train
+
+    path = train("ppo", seed=0, timesteps=2048, out=tmp_path / "ppo_GullLanding-v0.zip", progress=False)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert (
+        meta["algo"] == "ppo"
+        and meta["timesteps"] == 2048
+        and "env_kwargs" in meta
+        and meta["wall_time_s"] > 0
+    )
+    agent = load_agent("ppo", path)
+    act, _ = agent.predict(np.zeros((3, 6), np.float32))
+    assert act.shape == (3, 1) and np.all((act >= -0.5) & (act <= 1.8))
+    with pytest.raises(FileExistsError, match="--force"):
+        train("ppo", timesteps=64, out=path, progress=False)
+
+
+def test_env_wrapper_names_are_checked():
+    from agents.agent_env import wrapper_chain
+
+    assert [c.__name__ for c, _ in wrapper_chain(["agents.wrappers.ScaledObservation"])] == [
+        "ScaledObservation"
+    ]
+    with pytest.raises(ValueError, match="cannot import 'agents.wrappers.Nope'"):
+        wrapper_chain(["agents.wrappers.Nope"])
+    with pytest.raises(ValueError, match="name or"):
+        wrapper_chain([{"a": {}, "b": {}}])
+
+
+def test_train_reads_a_conf_file_and_names_a_bad_one(tmp_path):
+    from agents.hyperparams import load_hyperparams
+    from agents.loading import load_agent
+    from agents.training import train
+
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        "  n_timesteps: 128\n  env_wrapper:\n    - agents.wrappers.ScaledObservation\n"
+    )
+    import torch
+
+    threads = torch.get_num_threads()
+    path = train("ppo", timesteps=128, out=tmp_path / "m.zip", progress=False, conf_file=conf, num_threads=1)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["hyperparams_file"] == str(conf) and meta["wrappers"] == ["agents.wrappers.ScaledObservation"]
+    assert meta["torch_threads"] == 1 and torch.get_num_threads() == threads  # recorded, then restored
+    with pytest.raises(ValueError, match="--num-threads must be a positive integer"):
+        train("ppo", timesteps=128, out=tmp_path / "m2.zip", progress=False, conf_file=conf, num_threads=0)
+    agent = load_agent("ppo", path)  # no RescaleAction: the model acts in alpha [rad] itself
+    assert agent.scales_observation and not agent.rescales_action and not agent.uses_acceleration
+    obs = np.zeros((4, 6), np.float32)
+    raw, _ = agent.model.predict(obs, deterministic=True)
+    assert np.allclose(agent.predict(obs)[0], np.clip(raw, -0.5, 1.8))
+    with pytest.raises(FileNotFoundError, match="nope.yml"):
+        load_hyperparams("ppo", tmp_path / "nope.yml")
+    (tmp_path / "other.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n")
+    with pytest.raises(ValueError, match="no entry for GullLanding-v0"):
+        load_hyperparams("ppo", tmp_path / "other.yml")
+
+
+def test_rl_zoo_noise_and_schedule_keys_build_sb3_objects_and_bad_ones_are_named(tmp_path):
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    from agents.hyperparams import algo_kwargs as _algo_kwargs
+    from agents.training import train
+
+    kw = _algo_kwargs({"policy": "MlpPolicy", "noise_type": "ornstein-uhlenbeck", "noise_std": 0.3}, "sac", 1)
+    assert "noise_type" not in kw and "noise_std" not in kw
+    noise = kw["action_noise"]
+    assert isinstance(noise, OrnsteinUhlenbeckActionNoise) and np.allclose(noise._sigma, [0.3])
+    assert isinstance(
+        _algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "sac", 1)["action_noise"], NormalActionNoise
+    )
+    assert "action_noise" not in _algo_kwargs({"policy": "MlpPolicy"}, "sac", 1)
+    for hp, match in [
+        ({"noise_type": "pink", "noise_std": 0.1}, "noise_type must be one of"),
+        ({"noise_type": "normal"}, "noise_std must be a positive number"),
+        ({"noise_type": "normal", "noise_std": -1.0}, "noise_std must be a positive number"),
+        ({"noise_std": 0.1}, "noise_std is given without noise_type"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            _algo_kwargs(hp, "sac", 1)
+    with pytest.raises(ValueError, match="off-policy"):
+        _algo_kwargs({"noise_type": "normal", "noise_std": 0.1}, "ppo", 1)
+    lr = _algo_kwargs({"learning_rate": "lin_1e-3"}, "sac", 1)["learning_rate"]  # rl-zoo3's schedule
+    assert np.isclose(lr(1.0), 1e-3) and np.isclose(lr(0.25), 2.5e-4) and lr(0.0) == 0.0
+    for bad in ("exp_1e-3", "lin_x", "lin_-1"):
+        with pytest.raises(ValueError, match="learning_rate must be a number or 'lin_"):
+            _algo_kwargs({"learning_rate": bad}, "sac", 1)
+    # a SAC run with OU noise over 2 envs: SB3 vectorizes the noise, and the model saves
+    conf = tmp_path / "sac.yml"
+    conf.write_text(
+        "GullLanding-v0:\n  policy: MlpPolicy\n  n_envs: 2\n  learning_starts: 50\n  batch_size: 32\n"
+        "  noise_type: ornstein-uhlenbeck\n  noise_std: 0.3\n  learning_rate: lin_1e-3\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+    )
+    path = train("sac", timesteps=200, out=tmp_path / "s.zip", progress=False, conf_file=conf)
+    assert (
+        path.exists()
+        and json.loads(path.with_suffix(".json").read_text())["hyperparams"]["noise_type"]
+        == "ornstein-uhlenbeck"
+    )
+
+
+def test_learning_curve_rows_do_not_change_the_training(tmp_path, capsys):
+    import torch
+
+    from agents.loading import load_agent
+    from agents.training import train
+
+    conf = _tiny_ppo_conf(tmp_path)
+    plain = train("ppo", timesteps=256, out=tmp_path / "a.zip", progress=False, conf_file=conf)
+    curved = train(
+        "ppo",
+        timesteps=256,
+        out=tmp_path / "b.zip",
+        progress=False,
+        conf_file=conf,
+        eval_every=128,
+        eval_episodes=3,
+    )
+    pa, pb = (load_agent("ppo", p).model.policy.state_dict() for p in (plain, curved))
+    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    rows = (tmp_path / "b.curve.csv").read_text().splitlines()
+    assert rows[0].split(",") == [
+        "timesteps",
+        "train_wall_time_s",
+        "success_rate",
+        "miss_median_m",
+        "speed_median_mps",
+    ]
+    body = [list(map(float, r.split(","))) for r in rows[1:]]
+    assert [int(r[0]) for r in body] == [128, 256]
+    assert all(0.0 <= r[2] <= 1.0 and r[3] >= 0.0 and r[4] > 0.0 for r in body)
+    from agents.evaluation import run_episodes, summarise
+
+    final = summarise(
+        run_episodes(load_agent("ppo", curved), "randomized", 3, record=False)
+    )  # the last row is the saved model
+    assert np.allclose(
+        body[-1][2:], [final["success_rate"], final["miss_median_m"], final["speed_median_mps"]], atol=1e-4
+    )
+    meta = json.loads(curved.with_suffix(".json").read_text())
+    assert meta["learning_curve"]["episodes"] == 3 and meta["learning_curve"]["eval_time_s"] > 0
+    assert not (tmp_path / "a.curve.csv").exists()
+
+
+def test_learning_curve_arguments_are_checked_before_training(tmp_path, capsys):
+    from agents.training import train
+
+    conf = _tiny_ppo_conf(tmp_path)
+    for args, match in [
+        (["--eval-every", "0"], "--eval-every must be a positive integer"),
+    ]:
+        assert (
+            main(
+                [
+                    "train",
+                    "--algo",
+                    "ppo",
+                    "--conf-file",
+                    str(conf),
+                    "--out",
+                    str(tmp_path / "c.zip"),
+                    "--timesteps",
+                    "64",
+                    "--no-progress",
+                    *args,
+                ]
+            )
+            == 2
+        )
+        assert match in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:  # the CLI lists the scenarios as choices
+        main(
+            [
+                "train",
+                "--algo",
+                "ppo",
+                "--out",
+                str(tmp_path / "c.zip"),
+                "--eval-every",
+                "64",
+                "--eval-scenario",
+                "storm",
+            ]
+        )
+    assert refused.value.code == 2 and "invalid choice: 'storm'" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown scenario 'storm'"):  # and the API names it
+        train(
+            "ppo",
+            conf_file=conf,
+            out=tmp_path / "c.zip",
+            timesteps=64,
+            progress=False,
+            eval_every=64,
+            eval_scenario="storm",
+        )
+    assert not (tmp_path / "c.zip").exists()
+
+
+def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
+    import torch
+    from benchlib_agents import sac_update_ms
+
+    before = torch.get_num_threads()
+    r = sac_update_ms((1, before), repeats=2, gradient_steps=3)
+    assert torch.get_num_threads() == before
+    assert set(r["ms_per_step"]) == {1, before} and all(len(v) == 2 for v in r["all_ms"].values())
+    assert all(0.0 < ms < 1e4 for ms in r["ms_per_step"].values())
+    assert r["ratio_to_default"][before] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="gradient_steps must be a positive integer"):
+        sac_update_ms((1,), gradient_steps=0)
+    with pytest.raises(ValueError, match="thread_counts must be positive integers"):
+        sac_update_ms((0,))

@@ -1,10 +1,10 @@
-"""Upper bound on any policy's success: the best open-loop alpha program per evaluation episode.
+"""Best found open-loop alpha program per evaluation episode (a search with foresight).
 
 For each episode of a scenario (the same seeds as `gull evaluate`), differential
 evolution searches alpha programs with the episode's start, wind and turbulence known in
-advance (`gull_env.optimal.best_open_loop`). A closed-loop policy that only observes the
-episode cannot do better, so the share of episodes where a successful program was found
-caps the success rate any agent can reach (up to the search missing a solution).
+advance (`gull_env.control.open_loop.best_open_loop`). A success proves that a landing
+exists; a failure proves nothing (the search may have missed one), so the success rate is
+a lower estimate of the foresight optimum, not a bound on what a policy can reach.
 """
 
 from __future__ import annotations

@@ -105,7 +105,7 @@ HAND_POLICIES = {"seagull": SeagullReplayPolicy, "glide": GlidePolicy, "flare": 
 
 
 def make_policy(name: str, **kwargs):
-    """A hand-written policy by name (SB3 agents: see agents.training.load_agent)."""
+    """A hand-written policy by name (SB3 agents: see agents.loading.load_agent)."""
     if name not in HAND_POLICIES:
         raise ValueError(f"unknown policy {name!r}; hand-written: {', '.join(HAND_POLICIES)}")
     return HAND_POLICIES[name](**kwargs)

@@ -6,7 +6,7 @@ the last frame estimated from two successive velocity observations (what a bird'
 vestibular sense, or an IMU, gives it). Acceleration reveals the aerodynamic force and
 so the airspeed, which the env does not observe: in wind, a memoryless policy cannot
 tell a head- from a tailwind. The same pure functions serve the wrappers (training)
-and `agents.training.AgentPolicy` (evaluation on the raw or batched env).
+and `agents.loading.AgentPolicy` (evaluation on the raw or batched env).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Open-loop upper bound on the success rate of any policy, per evaluation scenario.
+"""Best found open-loop landing per evaluation episode (differential evolution with foresight).
 
 Usage: python scripts/landing_feasibility.py --scenario windy [--episodes 100]
            [--knots 8] [--span 2.0] [--popsize 20] [--maxiter 100] [--out F] [--force]

@@ -1,6 +1,6 @@
 """Regenerate gull_env/data/reference_flight.csv, the reference RECONSTRUCTION.
 
-The choices behind it are the defaults of gull_env.reconstruction.TruthChoices.
+The choices behind it are the defaults of gull_env.paper.reference_flight.TruthChoices.
 Usage: python scripts/make_reference_flight.py [--out PATH] [--force]
 """
 

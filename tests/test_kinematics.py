@@ -1,4 +1,4 @@
-"""Field pipeline maths: DLT, triangulation, smoothing, Eqs. 1-3, flight plane (gull_env.kinematics)."""
+"""Field pipeline maths: DLT, triangulation, smoothing, Eqs. 1-3, flight plane (gull_env.field)."""
 
 import math
 import sys

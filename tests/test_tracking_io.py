@@ -1,4 +1,4 @@
-"""Readers and writers of the field pipeline (gull_env.tracking_io)."""
+"""Readers and writers of the field pipeline (gull_env.field.track_files)."""
 
 import numpy as np
 import pytest

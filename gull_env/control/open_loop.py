@@ -1,11 +1,13 @@
-"""Open-loop optimisation of alpha(t): the best any policy could do in one episode.
+"""Open-loop search over alpha(t) programs in one episode, with foresight (best found).
 
 An episode of GullLanding-v0 with a given seed is deterministic once the actions are
 fixed (the start, the wind and the turbulence are drawn from the seed, not from the
-actions), so the best open-loop alpha program for that seed bounds every closed-loop
-policy from above. Programs are piecewise linear in episode time (``n_knots`` knots
-over ``span_s``, held after). A differential evolution population is evaluated as
-one batch of the vector env, so a whole generation costs one batched episode.
+actions), so an open-loop program is judged against the episode's known future. The
+search below is not exhaustive: what it returns is the best program found, a lower
+estimate of the foresight optimum, not a proven bound. Programs are piecewise linear in
+episode time (``n_knots`` knots over ``span_s``, held after). A differential evolution
+population is evaluated as one batch of the vector env, so a generation costs one
+batched episode.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from ..core.coefficients import FLAT_PLATE, PAPER
 from ..core.constants import ALPHA_STALL_RAD, EPISODE_TIME_LIMIT_S, FRAME_RATE_HZ, PAPER_FIT, TABLE1_V0_MPS
 from ..core.params import GullParams
 from .kernel import KernelParams
-from .layout import DEFAULT_REWARD_WEIGHTS, OBS_NAMES, REWARD_TERMS
+from .layout import DEFAULT_REWARD_WEIGHTS, OBS_NAMES, REWARD_TERMS, S_VX, S_VZ, S_X, S_Z
 from .wind import TURBULENCE_LEVELS, dryden_parameters
 
 __all__ = ["LandingConfig"]
@@ -274,7 +274,7 @@ class LandingConfig:
         )
 
     def check_start(self, state, buoy, where: str) -> None:
-        x, z, vx, vz = state[:4]
+        x, z, vx, vz = state[S_X], state[S_Z], state[S_VX], state[S_VZ]
         xb, zb = buoy
         if not (self.water_z_m < zb < self.z_max_m):
             raise ValueError(

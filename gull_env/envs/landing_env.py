@@ -20,7 +20,7 @@ class GullLandingEnv(gym.Env):
     Seagull Examined by Field Observation and Mathematical Modeling". The gull is the paper's
     point mass in the vertical flight plane (x', z): gravity, and lift and drag that depend on
     the angle of attack alpha (Eqs. 4-7), computed from the air-relative velocity. The agent
-    chooses alpha at the video frame rate; the physics core (`gull_env.physics.rk4_step`)
+    chooses alpha at the video frame rate; the physics core (`gull_env.core.physics.rk4_step`)
     integrates in between. The gull starts at the first frame of the reference flight (a
     reconstruction, see the README) and must touch down on the buoy top, where the reference
     flight ends, slowly.

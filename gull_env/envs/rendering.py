@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from .layout import S_ALPHA, S_VX, S_VZ, S_X, S_Z
+
 
 class Renderer:
     """Water, buoy, trail and a gull glyph pitched at theta = alpha + phi_air."""
@@ -53,7 +55,7 @@ class Renderer:
         if len(trail) > 1:
             pg.draw.lines(surf, (230, 60, 140), False, [self._px(x, z) for x, z in trail], 2)
         # gull: body along the chord, pitched at theta = alpha + phi_air
-        x, z, vx, vz, alpha = state[0], state[1], state[2], state[3], state[4]
+        x, z, vx, vz, alpha = (state[c] for c in (S_X, S_Z, S_VX, S_VZ, S_ALPHA))
         phi_air = math.atan2(vz - wind[1], vx - wind[0])
         theta = alpha + phi_air
         c, s = math.cos(theta), math.sin(theta)

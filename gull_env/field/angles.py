@@ -13,7 +13,7 @@ from .smoothing import MAX_GAP_FRAMES, _frame_numbers, smooth
 def wrap_to_pi(a):
     """Wrap angles [rad] into (-pi, pi]; NaN stays NaN.
 
-    The same formula as the numba ``gull_env.coefficients.wrap_angle``, for arrays.
+    The same formula as the numba ``gull_env.core.coefficients.wrap_angle``, for arrays.
     """
     a = np.asarray(a, dtype=np.float64)
     return a - 2.0 * np.pi * np.ceil((a - np.pi) / (2.0 * np.pi))

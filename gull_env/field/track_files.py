@@ -16,7 +16,7 @@ Formats
 
 Pixel convention
 ----------------
-Readers return pixels in the convention of :mod:`gull_env.kinematics`:
+Readers return pixels in the convention of :mod:`gull_env.field`:
 origin at the bottom-left, v up. ``y_origin="top"`` converts a top-left file
 with ``v = image_height - y``; writers convert back. A missing coordinate
 (``nan``, ``NaN`` or an empty cell) becomes NaN; an infinite or non-numeric
@@ -317,7 +317,7 @@ def read_dlt_coefficients(path) -> np.ndarray:
     """Read a DLT coefficient CSV (11 rows x K cameras, no header); returns (K, 11).
 
     The coefficients are used with pixels in whatever convention they were
-    calibrated in; see ``gull_env.kinematics.flip_dlt_y`` for top-left ones.
+    calibrated in; see ``gull_env.field.flip_dlt_y`` for top-left ones.
     """
     path = Path(path)
     table, width, first = [], None, None

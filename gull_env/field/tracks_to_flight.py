@@ -52,7 +52,7 @@ def reconstruct_flight(
     source: str = "<memory>",
     comments: tuple[str, ...] = (),
 ) -> tuple[Flight, FlightReport]:
-    """A :class:`~gull_env.flight.Flight` from triangulated root, lead and trail (N, 3) [m].
+    """A :class:`~gull_env.core.flight.Flight` from triangulated root, lead and trail (N, 3) [m].
 
     x', z are the GCV-smoothed wing root in the vertical flight plane
     (:func:`to_vertical_plane`), theta, phi, alpha come from

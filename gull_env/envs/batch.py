@@ -13,15 +13,17 @@ import math
 
 import numpy as np
 
+from ..core.threads import run_ranges
 from .config import LandingConfig
-from .kernel import frame_kernel, frame_kernel_parallel, write_obs
+from .kernel import frame_kernel, write_obs_rows
 from .layout import FLYING, OBS_NAMES, OUTCOMES, REWARD_TERMS, S_T, STATE_FIELDS, TD_SUCCESS, TOUCHDOWN_FIELDS
 from .wind import advance_turbulence, frame_wind
 
-__all__ = ["LandingBatch", "initial_state", "PARALLEL_FROM"]
+__all__ = ["LandingBatch", "initial_state", "ROWS_PER_THREAD"]
 
-#: batches at least this large use the multi-threaded kernel
-PARALLEL_FROM = 256
+#: fewest rows a kernel thread is given: below twice this, a step is one call in the caller's thread.
+#: Waking a worker costs ~0.1 ms here, the kernel ~0.1 us per row (scripts/bench_env.py).
+ROWS_PER_THREAD = 1024
 RESET_OPTIONS = ("nominal", "state", "buoy")
 _OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
 _TD_VALUES = [(m, name) for m, name in enumerate(TOUCHDOWN_FIELDS) if m != TD_SUCCESS]
@@ -86,7 +88,6 @@ class LandingBatch:
         self.noise_std = np.array(cfg.obs_noise_std)
         self.noisy = bool(np.any(self.noise_std > 0))
         self._obs_lo, self._obs_hi = (b.astype(np.float32) for b in cfg.obs_bounds())
-        self.kernel = frame_kernel_parallel if n >= PARALLEL_FROM else frame_kernel
         # a reset draws no random number when nothing is randomised: then resets are vectorised
         self._draws_on_reset = cfg.randomized or cfg.turbulence is not None
         self._nominal = None
@@ -97,8 +98,8 @@ class LandingBatch:
         self.offset = np.zeros((n, 2))
         self.turb = np.zeros((n, 2))
         self.outcome = np.zeros(n, np.int64)
-        self.touchdown = np.zeros((n, len(TOUCHDOWN_FIELDS)))
-        self.terms = np.zeros((n, len(REWARD_TERMS)))
+        self.touchdown = np.zeros((len(TOUCHDOWN_FIELDS), n))  # field-major: each field is a contiguous row
+        self.terms = np.zeros((len(REWARD_TERMS), n))
         self.reward = np.zeros(n)
         self.obs = np.zeros((n, len(OBS_NAMES)), np.float32)
 
@@ -118,8 +119,7 @@ class LandingBatch:
                 state, buoy, offset, turb = initial_state(cfg, rngs[i], options)
                 self.state[i], self.buoy[i], self.offset[i], self.turb[i] = state, buoy, offset, turb
         self.wind[idx] = frame_wind(cfg, np.zeros(idx.size), self.offset[idx], self.turb[idx])
-        for i in idx:
-            write_obs(self.state, self.buoy, self.params, i, self.obs)
+        write_obs_rows(self.state, self.buoy, self.params, np.asarray(idx, dtype=np.int64), self.obs)
 
     # ---- one frame -----------------------------------------------------------------
     def step(self, actions: np.ndarray) -> None:
@@ -127,18 +127,21 @@ class LandingBatch:
         self.action[:] = actions
         if self.cfg.time_varying_wind:
             self.wind[:] = frame_wind(self.cfg, self.state[:, S_T], self.offset, self.turb)
-        self.kernel(
-            self.state,
-            self.buoy,
-            self.action,
-            self.wind,
+        run_ranges(self._step_rows, self.n, ROWS_PER_THREAD)
+
+    def _step_rows(self, lo: int, hi: int) -> None:
+        frame_kernel(
+            self.state[lo:hi],
+            self.buoy[lo:hi],
+            self.action[lo:hi],
+            self.wind[lo:hi],
             self.params,
             self.weights,
-            self.outcome,
-            self.touchdown,
-            self.terms,
-            self.reward,
-            self.obs,
+            self.outcome[lo:hi],
+            self.touchdown[:, lo:hi],
+            self.terms[:, lo:hi],
+            self.reward[lo:hi],
+            self.obs[lo:hi],
         )
 
     def advance_turbulence(self, rows: np.ndarray, rngs) -> None:
@@ -163,24 +166,26 @@ class LandingBatch:
         info = {
             "outcome": OUTCOMES[code],
             "t_s": float(self.state[i, S_T]),
-            "reward_terms": {name: float(self.terms[i, m]) for m, name in enumerate(REWARD_TERMS)},
+            "reward_terms": {name: float(self.terms[m, i]) for m, name in enumerate(REWARD_TERMS)},
         }
         if code != FLYING:
-            td = self.touchdown[i]
+            td = self.touchdown[:, i]
             info["touchdown"] = {name: float(td[m]) for m, name in _TD_VALUES}
             info["touchdown"]["success"] = bool(td[TD_SUCCESS])
         return info
 
     def batch_info(self, code: np.ndarray, ended: np.ndarray) -> dict:
         """The info dict of the vector env after a step (arrays; touchdown masked by ``_touchdown``)."""
+        terms = self.terms.copy()
         info = {
             "outcome": _OUTCOME_NAMES[code],
             "t_s": self.state[:, S_T].copy(),
-            "reward_terms": {name: self.terms[:, m].copy() for m, name in enumerate(REWARD_TERMS)},
+            "reward_terms": {name: terms[m] for m, name in enumerate(REWARD_TERMS)},
         }
         if ended.any():
-            td = {name: np.where(ended, self.touchdown[:, m], 0.0) for m, name in _TD_VALUES}
-            td["success"] = ended & (self.touchdown[:, TD_SUCCESS] > 0.0)
+            td_all = np.where(ended, self.touchdown, 0.0)
+            td = {name: td_all[m] for m, name in _TD_VALUES}
+            td["success"] = ended & (self.touchdown[TD_SUCCESS] > 0.0)
             info["touchdown"] = td
             info["_touchdown"] = ended.copy()
         return info

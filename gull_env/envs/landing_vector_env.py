@@ -101,7 +101,7 @@ class GullLandingVectorEnv(VectorEnv):
             code[reset_now] = FLYING
             reward[reset_now] = 0.0
             terminated[reset_now] = truncated[reset_now] = ended[reset_now] = False
-            b.terms[reset_now] = 0.0
+            b.terms[:, reset_now] = 0.0
         obs = b.add_noise(b.obs.copy(), live, self._rngs)
         b.add_noise(obs, reset_now, self._rngs)
         info = b.batch_info(code, ended)

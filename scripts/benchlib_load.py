@@ -1,0 +1,34 @@
+"""A busy machine on demand: busy-loop processes that the benchmark starts and stops itself."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+
+__all__ = ["busy_cores", "n_cores"]
+
+_SPIN = "while True:\n    pass\n"
+
+
+def n_cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def busy_cores(n: int | None = None):
+    """Keep ``n`` cores busy (default: every core but one) for the duration of the block."""
+    n = max(n_cores() - 1, 1) if n is None else int(n)
+    procs = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(n)]
+    try:
+        yield n
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()

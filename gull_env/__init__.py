@@ -47,10 +47,13 @@ def _register() -> None:
     from gymnasium.envs.registration import register, registry
 
     if ENV_ID not in registry:
+        from .envs.config import DEFAULT_MAX_FRAMES
+
         register(
             id=ENV_ID,
             entry_point="gull_env.envs.landing_env:GullLandingEnv",
             vector_entry_point="gull_env.envs.landing_vector_env:GullLandingVectorEnv",
+            max_episode_steps=DEFAULT_MAX_FRAMES,
         )
 
 

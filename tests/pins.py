@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+REWARD_TERMS = ("progress", "accuracy", "touchdown_speed", "success", "ditch", "stall", "effort")
 PINS_PATH = Path(__file__).resolve().parent / "data" / "pins.json"
 #: GullLanding-v0 keyword sets whose episodes are pinned
 ENV_CASES = {
@@ -82,9 +83,12 @@ def vector_env_steps(kwargs: dict, n_envs: int = 8, n_steps: int = 400, seed: in
     rows = [obs]
     for _ in range(n_steps):
         obs, r, term, trunc, info = venv.step(venv.action_space.sample())
-        rows += [obs, r, term, trunc, info["t_s"], *info["reward_terms"].values()]
+        # the values of the infos, without Gymnasium's "_key" masks (added in issue 14); a step
+        # where every sub-env resets carries no reward terms: they were all zero before
+        terms = info.get("reward_terms") or {k: np.zeros(n_envs) for k in REWARD_TERMS}
+        rows += [obs, r, term, trunc, info["t_s"], *(v for k, v in terms.items() if not k.startswith("_"))]
         if "touchdown" in info:
-            rows += [info["touchdown"][k] for k in sorted(info["touchdown"])]
+            rows += [info["touchdown"][k] for k in sorted(info["touchdown"]) if not k.startswith("_")]
     return _digest(*rows)
 
 

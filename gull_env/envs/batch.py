@@ -19,7 +19,7 @@ from .kernel import frame_kernel, write_obs_rows
 from .layout import FLYING, OBS_NAMES, OUTCOMES, REWARD_TERMS, S_T, STATE_FIELDS, TD_SUCCESS, TOUCHDOWN_FIELDS
 from .wind import advance_turbulence, frame_wind
 
-__all__ = ["LandingBatch", "initial_state", "ROWS_PER_THREAD"]
+__all__ = ["LandingBatch", "initial_state", "parse_actions", "ROWS_PER_THREAD"]
 
 #: fewest rows a kernel thread is given: below twice this, a step is one call in the caller's thread.
 #: Waking a worker costs ~0.1 ms here, the kernel ~0.1 us per row (scripts/bench_env.py).
@@ -76,6 +76,33 @@ def initial_state(cfg: LandingConfig, rng: np.random.Generator | None, options: 
     cfg.check_start((x, z, vx, vz), buoy, "reset")
     state = np.array([x, z, vx, vz, min(max(alpha, cfg.alpha_low_rad), cfg.alpha_high_rad), 0.0, 0.0])
     return state, buoy, offset, turb
+
+
+def parse_actions(actions, n: int) -> np.ndarray:
+    """Raw actions as a float64 array (n,), checked as Gymnasium's envs check them.
+
+    One action per env, as an array of shape (n,) or (n, 1), a number for n = 1, or a
+    0-d array. TypeError for something that is not numeric (Gymnasium raises TypeError
+    for a wrong action type), ValueError for a wrong size or a non-finite action.
+    """
+    if isinstance(actions, np.ndarray) and actions.dtype.kind == "f" and actions.size == n:
+        a = actions.astype(np.float64).reshape(n)  # the hot path
+    else:
+        arr = np.asarray(actions) if not isinstance(actions, (str, bytes)) else np.asarray(None)
+        if arr.dtype.kind not in "iuf" or (arr.ndim == 0 and n > 1):
+            raise TypeError(f"actions must be numbers in an array of shape ({n}, 1), got {type(actions).__name__} "
+                            f"{actions!r}" if n > 1 else f"action must be a number or an array of shape (1,), "
+                            f"got {type(actions).__name__} {actions!r}")
+        if arr.size != n:
+            raise ValueError(f"actions must have {n} entries (shape ({n}, 1)), got shape {arr.shape}" if n > 1
+                             else f"action must be one number (shape (1,)), got shape {arr.shape}")
+        a = arr.astype(np.float64).reshape(n)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        if n == 1:
+            raise ValueError(f"action must be finite, got {a[0]}")
+        raise ValueError(f"actions must be finite; non-finite at sub-env(s) {np.flatnonzero(bad).tolist()}")
+    return a
 
 
 class LandingBatch:
@@ -174,18 +201,38 @@ class LandingBatch:
             info["touchdown"]["success"] = bool(td[TD_SUCCESS])
         return info
 
-    def batch_info(self, code: np.ndarray, ended: np.ndarray) -> dict:
-        """The info dict of the vector env after a step (arrays; touchdown masked by ``_touchdown``)."""
-        terms = self.terms.copy()
-        info = {
-            "outcome": _OUTCOME_NAMES[code],
-            "t_s": self.state[:, S_T].copy(),
-            "reward_terms": {name: terms[m] for m, name in enumerate(REWARD_TERMS)},
-        }
+    def batch_info(self, code: np.ndarray, named: np.ndarray, stepped: np.ndarray, ended: np.ndarray) -> dict:
+        """The vector env's info, shaped as Gymnasium's SyncVectorEnv builds it from the single envs' infos.
+
+        Every key ``k`` comes with a boolean mask ``_k`` of the sub-envs that have it (nested
+        dicts too). ``named`` rows have ``outcome`` (from ``code``) and ``t_s``; ``stepped`` rows
+        ``reward_terms``; ``ended`` rows ``touchdown``. Other rows hold None (names) or 0.
+        """
+        info: dict = {}
+        if named.any():
+            outcome = np.full(self.n, None, dtype=object)
+            outcome[named] = _OUTCOME_NAMES[code[named]]
+            info.update(outcome=outcome, _outcome=named.copy(), t_s=_where(named, self.state[:, S_T]),
+                        _t_s=named.copy())
+        if stepped.any():
+            terms = {name: _where(stepped, self.terms[m]) for m, name in enumerate(REWARD_TERMS)}
+            info["reward_terms"] = _with_masks(terms, stepped)
+            info["_reward_terms"] = stepped.copy()
         if ended.any():
-            td_all = np.where(ended, self.touchdown, 0.0)
-            td = {name: td_all[m] for m, name in _TD_VALUES}
+            td = {name: _where(ended, self.touchdown[m]) for m, name in _TD_VALUES}
             td["success"] = ended & (self.touchdown[TD_SUCCESS] > 0.0)
-            info["touchdown"] = td
+            info["touchdown"] = _with_masks(td, ended)
             info["_touchdown"] = ended.copy()
         return info
+
+
+def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
+    return values.copy() if mask.all() else np.where(mask, values, 0.0)
+
+
+def _with_masks(values: dict, mask: np.ndarray) -> dict:
+    out = {}
+    for name, v in values.items():
+        out[name] = v
+        out["_" + name] = mask.copy()
+    return out

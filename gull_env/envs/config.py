@@ -15,7 +15,16 @@ from .kernel import KernelParams
 from .layout import DEFAULT_REWARD_WEIGHTS, OBS_NAMES, REWARD_TERMS, S_VX, S_VZ, S_X, S_Z
 from .wind import TURBULENCE_LEVELS, dryden_parameters
 
-__all__ = ["LandingConfig"]
+__all__ = ["LandingConfig", "frames_in", "DEFAULT_MAX_FRAMES"]
+
+
+def frames_in(time_limit_s: float, control_hz: float) -> int:
+    """Frames of 1/control_hz until the first frame boundary at or after ``time_limit_s``."""
+    return int(math.ceil(time_limit_s * control_hz - 1e-9))
+
+
+#: frames of a default episode (3 s at 59.94 Hz: 180); gym.make's TimeLimit uses it
+DEFAULT_MAX_FRAMES = frames_in(EPISODE_TIME_LIMIT_S, FRAME_RATE_HZ)
 
 
 def _reference_points():
@@ -224,7 +233,7 @@ class LandingConfig:
     @property
     def max_frames(self) -> int:
         """Frames until truncation: the first frame boundary at or after time_limit_s."""
-        return int(math.ceil(self.time_limit_s * self.control_hz - 1e-9))
+        return frames_in(self.time_limit_s, self.control_hz)
 
     @property
     def randomized(self) -> bool:
@@ -298,6 +307,8 @@ class LandingConfig:
         """The scalars of :func:`~gull_env.envs.kernel.frame_kernel`, by name."""
         return KernelParams(
             rate_mode=0.0 if self.action_mode == "alpha" else 1.0,
+            action_low=float(np.float32(self.action_bounds[0])),
+            action_high=float(np.float32(self.action_bounds[1])),
             alpha_low_rad=self.alpha_low_rad,
             alpha_high_rad=self.alpha_high_rad,
             max_alpha_rate_radps=self.max_alpha_rate_radps,

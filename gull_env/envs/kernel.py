@@ -66,6 +66,8 @@ class KernelParams(NamedTuple):
     """
 
     rate_mode: float  # 0: the action is alpha [rad]; 1: it is d(alpha)/dt [rad/s]
+    action_low: float  # the action space's bounds (float32 values): actions are clipped to them
+    action_high: float
     alpha_low_rad: float
     alpha_high_rad: float
     max_alpha_rate_radps: float
@@ -232,10 +234,7 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
         a0, t = state[i, S_ALPHA], state[i, S_T]
         xb, zb = buoy[i, 0], buoy[i, 1]
         wx, wz = wind[i, 0], wind[i, 1]
-        if rate_mode == 0:
-            cmd = min(max(action[i], lo), hi)
-        else:
-            cmd = min(max(action[i], -p.max_alpha_rate_radps), p.max_alpha_rate_radps)
+        cmd = min(max(action[i], p.action_low), p.action_high)
         d_start = math.sqrt((x - xb) ** 2 + (z - zb) ** 2)
         code = FLYING
         stall_time = 0.0

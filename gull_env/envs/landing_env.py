@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from .batch import LandingBatch
+from .batch import LandingBatch, parse_actions
 from .config import LandingConfig
 from .layout import FLYING, S_ALPHA, S_T, S_VX, S_VZ, S_X, S_Z, TIME_LIMIT
 
@@ -144,11 +144,13 @@ class GullLandingEnv(gym.Env):
         self._batch = LandingBatch(cfg, 1)
         self._row = np.zeros(1, np.int64)
         self._trail: list[tuple[float, float]] = []
+        self._warned_limit = False
         self._renderer = None
 
     # ------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._check_time_limit_wrapper()
         b = self._batch
         b.reset_rows(self._row, [self.np_random], options if options is not None else {})
         self._trail = [(b.state[0, S_X], b.state[0, S_Z])] if self.render_mode is not None else []
@@ -157,18 +159,9 @@ class GullLandingEnv(gym.Env):
         return self._observe(), {"outcome": "flying", "t_s": 0.0}
 
     def step(self, action):
-        try:
-            a = (
-                float(action[0])
-                if isinstance(action, np.ndarray) and action.size == 1
-                else float(np.asarray(action, dtype=np.float64).reshape(1)[0])
-            )
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be one number (shape (1,)), got {action!r}") from None
-        if not np.isfinite(a):
-            raise ValueError(f"action must be finite, got {a}")
+        actions = parse_actions(action, 1)
         b = self._batch
-        b.step(a)
+        b.step(actions)
         b.advance_turbulence(self._row, [self.np_random])
         info = b.row_info(0)
         code = int(b.outcome[0])
@@ -177,6 +170,17 @@ class GullLandingEnv(gym.Env):
             if self.render_mode == "human":
                 self.render()
         return self._observe(), float(b.reward[0]), code not in (FLYING, TIME_LIMIT), code == TIME_LIMIT, info
+
+    def _check_time_limit_wrapper(self) -> None:
+        """Warn once if gym.make's TimeLimit would end episodes before ``time_limit_s`` does."""
+        limit = getattr(self.spec, "max_episode_steps", None)
+        if limit is not None and limit < self.config.max_frames and not self._warned_limit:
+            self._warned_limit = True
+            gym.logger.warn(
+                f"time_limit_s={self.config.time_limit_s} s needs {self.config.max_frames} frames, but gym.make's "
+                f"TimeLimit ends episodes after max_episode_steps={limit}; pass "
+                f"max_episode_steps={self.config.max_frames} to gym.make"
+            )
 
     def _observe(self) -> np.ndarray:
         obs = self._batch.obs[:1].copy()

@@ -7,47 +7,73 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .batch import LandingBatch
+from ..core.checks import check_positive_int
+from .batch import LandingBatch, parse_actions
 from .config import LandingConfig
 from .landing_env import GullLandingEnv
-from .layout import FLYING, S_T, TIME_LIMIT
+from .layout import FLYING, S_X, S_Z, TIME_LIMIT
 
 __all__ = ["GullLandingVectorEnv"]
+
+
+_AUTORESET_MODES = {mode.value: mode for mode in AutoresetMode}
 
 
 class GullLandingVectorEnv(VectorEnv):
     """`num_envs` copies of GullLanding-v0 stepped together by one numba kernel.
 
     Same keyword arguments, spaces, rewards and outcomes as :class:`GullLandingEnv`
-    (whose docstring is the specification). Autoreset follows Gymnasium 1.x's
-    default, ``AutoresetMode.NEXT_STEP``: the step after an episode ends resets
-    that sub-environment (its action is ignored; reward 0, not terminated).
-    ``reset(seed=s)`` seeds sub-environment i with s + i, so N single envs seeded
-    that way give identical episodes. Infos are dicts of arrays; ``touchdown`` is
-    present with a mask ``_touchdown`` marking the sub-environments whose episode
-    ended at this step.
+    (whose docstring is the specification), plus:
+
+    - ``autoreset_mode`` (Gymnasium 1.x): ``NEXT_STEP`` (default; the step after an
+      episode ends resets that sub-env, its action is ignored, reward 0, not
+      terminated), ``SAME_STEP`` (the ending step resets it at once; its last
+      observation and info are in ``info["final_obs"]`` / ``info["final_info"]``) or
+      ``DISABLED`` (reset it yourself with ``reset(options={"reset_mask": mask})``);
+    - ``max_episode_steps``: truncate after that many steps, as gym.make's TimeLimit
+      does for the single env (``gym.make_vec`` passes the registered 180).
+
+    ``reset(seed=s)`` seeds sub-env i with s + i, so N single envs seeded that way give
+    identical episodes. Infos are dicts of arrays, each key ``k`` with a mask ``_k``,
+    exactly as ``SyncVectorEnv`` builds them from the single envs' infos (tested with
+    ``gymnasium.utils.env_match``). ``render()`` returns one frame per sub-env.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 60}
+    metadata = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "autoreset_modes": tuple(AutoresetMode),
+        "render_modes": ["rgb_array"],
+        "render_fps": 60,
+    }
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **kwargs):
-        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None, *, max_episode_steps: int | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **kwargs):
+        if isinstance(num_envs, bool) or not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(
-                f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}"
-            )
+            raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
+        mode = _AUTORESET_MODES.get(autoreset_mode, autoreset_mode) if isinstance(autoreset_mode, str) else autoreset_mode
+        if not isinstance(mode, AutoresetMode):
+            raise ValueError(f"autoreset_mode must be one of {', '.join(_AUTORESET_MODES)}, got {autoreset_mode!r}")
+        if max_episode_steps is not None:
+            max_episode_steps = check_positive_int("max_episode_steps", max_episode_steps)
         self.num_envs = n = int(num_envs)
         self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.max_episode_steps = max_episode_steps
         self.config = cfg = LandingConfig.from_kwargs(**kwargs)
         self.single_action_space, self.single_observation_space = cfg.spaces()
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._batch = LandingBatch(cfg, n)
-        self._all = np.arange(n)
+        self._all = np.ones(n, bool)
+        self._none = np.zeros(n, bool)
         self._autoreset = np.zeros(n, bool)
+        self._steps = np.zeros(n, np.int64)
         self._rngs: list[np.random.Generator] = []
-        self._render_env = None
+        self._renderer = None
+        self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
 
     # ------------------------------------------------------------------
     def _seed(self, seed):
@@ -62,67 +88,108 @@ class GullLandingVectorEnv(VectorEnv):
                 raise ValueError(f"seed must be None, an int or {n} seeds, got {len(seeds)}")
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
 
+    def _reset_mask(self, mask) -> np.ndarray:
+        """``options["reset_mask"]`` checked as SyncVectorEnv checks it."""
+        if not isinstance(mask, np.ndarray):
+            raise TypeError(f"options['reset_mask'] must be a numpy array, got {type(mask).__name__}")
+        if mask.shape != (self.num_envs,):
+            raise ValueError(f"options['reset_mask'] must have shape ({self.num_envs},), got {mask.shape}")
+        if mask.dtype != np.bool_:
+            raise TypeError(f"options['reset_mask'] must have dtype bool, got {mask.dtype}")
+        if not mask.any():
+            raise ValueError("options['reset_mask'] must have at least one True value")
+        return mask.copy()
+
+    def _reset_rows(self, rows: np.ndarray, options=None) -> None:
+        b = self._batch
+        idx = np.flatnonzero(rows)
+        b.reset_rows(idx, self._rngs, options)
+        self._autoreset[rows] = False
+        self._steps[rows] = 0
+        if self.render_mode is not None:
+            for i in idx:
+                self._trails[i] = [(b.state[i, S_X], b.state[i, S_Z])]
+
     def reset(self, *, seed=None, options=None):
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
+        rows = self._all if mask is None else self._reset_mask(mask)
         if seed is not None or not self._rngs:
             self._seed(seed)
-        idx = self._all if mask is None else np.flatnonzero(np.asarray(mask, bool))
+        self._reset_rows(rows, options)
         b = self._batch
-        b.reset_rows(idx, self._rngs, options)
-        self._autoreset[idx] = False
-        obs = b.add_noise(b.obs.copy(), idx, self._rngs)
-        return obs, {"outcome": np.full(self.num_envs, "flying", dtype=object), "t_s": b.state[:, S_T].copy()}
+        obs = b.add_noise(b.obs.copy(), np.flatnonzero(rows), self._rngs)
+        return obs, b.batch_info(b.outcome * 0, rows, self._none, self._none)
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float64).reshape(-1)
-        if a.size != self.num_envs:
-            raise ValueError(
-                f"actions must have {self.num_envs} entries (shape ({self.num_envs}, 1)), got "
-                f"{np.shape(actions)}"
-            )
-        if not np.all(np.isfinite(a)):
-            raise ValueError(
-                f"actions must be finite; non-finite at sub-env(s) {np.flatnonzero(~np.isfinite(a)).tolist()}"
-            )
+        a = parse_actions(actions, self.num_envs)
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise RuntimeError(f"sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended; with autoreset_mode "
+                               "DISABLED, reset them first: reset(options={'reset_mask': mask})")
         b = self._batch
         b.step(a)
-        reset_now = np.flatnonzero(self._autoreset)
-        live = np.flatnonzero(~self._autoreset)
-        b.advance_turbulence(live, self._rngs)  # sub-envs being reset draw their reset instead
-        code = b.outcome
-        terminated = (code != FLYING) & (code != TIME_LIMIT)
+        reset_now = self._autoreset.copy() if mode == AutoresetMode.NEXT_STEP else self._none
+        live = ~reset_now
+        b.advance_turbulence(np.flatnonzero(live), self._rngs)
+        code = b.outcome.copy()
+        self._steps[live] += 1
         truncated = code == TIME_LIMIT
+        if self.max_episode_steps is not None:
+            truncated |= live & (self._steps >= self.max_episode_steps)
+        terminated = (code != FLYING) & (code != TIME_LIMIT)
+        ended = live & (terminated | truncated | (code != FLYING))
         reward = b.reward.copy()
-        ended = code != FLYING
-        if reset_now.size:
-            # NEXT_STEP autoreset: these sub-envs ended last step; this step resets them
-            b.reset_rows(reset_now, self._rngs)
-            code[reset_now] = FLYING
-            reward[reset_now] = 0.0
-            terminated[reset_now] = truncated[reset_now] = ended[reset_now] = False
-            b.terms[:, reset_now] = 0.0
-        obs = b.add_noise(b.obs.copy(), live, self._rngs)
-        b.add_noise(obs, reset_now, self._rngs)
-        info = b.batch_info(code, ended)
-        self._autoreset = ended
+        if self.render_mode is not None:
+            for i in np.flatnonzero(live):
+                self._trails[i].append((float(b.state[i, S_X]), float(b.state[i, S_Z])))
+        obs = b.add_noise(b.obs.copy(), np.flatnonzero(live), self._rngs)
+        if mode == AutoresetMode.NEXT_STEP:
+            if reset_now.any():
+                self._reset_rows(reset_now)
+                code[reset_now] = FLYING
+                reward[reset_now] = 0.0
+                terminated[reset_now] = truncated[reset_now] = False
+                obs = b.add_noise(_rows_from(obs, b.obs, reset_now), np.flatnonzero(reset_now), self._rngs)
+            info = b.batch_info(code, self._all, live, ended & (code != FLYING))
+        elif mode == AutoresetMode.SAME_STEP and ended.any():
+            final_info = b.batch_info(code, ended, ended, ended & (code != FLYING))
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                final_obs[i] = obs[i].copy()
+            self._reset_rows(ended)
+            code[ended] = FLYING
+            obs = b.add_noise(_rows_from(obs, b.obs, ended), np.flatnonzero(ended), self._rngs)
+            info = b.batch_info(code, self._all, ~ended, self._none)
+            info.update(final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info, _final_info=ended.copy())
+        else:
+            info = b.batch_info(code, self._all, self._all, ended & (code != FLYING))
+        self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, info
 
     def render(self):
-        """rgb_array of sub-environment 0."""
+        """A tuple of rgb_array frames, one per sub-env (None without a render_mode)."""
         if self.render_mode is None:
             return None
-        if self._render_env is None:
+        if self._renderer is None:
             from .rendering import Renderer
 
-            self._render_env = Renderer(self.config, "rgb_array", self.metadata["render_fps"])
+            self._renderer = Renderer(self.config, "rgb_array", self.metadata["render_fps"])
         b = self._batch
-        return self._render_env.draw(b.state[0], b.buoy[0], b.wind[0], [])
+        return tuple(self._renderer.draw(b.state[i], b.buoy[i], b.wind[i], self._trails[i])
+                     for i in range(self.num_envs))
 
     def close_extras(self, **kwargs):
-        if self._render_env is not None:
-            self._render_env.close()
-            self._render_env = None
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def _rows_from(obs: np.ndarray, fresh: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``obs`` with ``rows`` replaced by the fresh (reset) observations."""
+    out = obs.copy()
+    out[rows] = fresh[rows]
+    return out
 
 
 # keep the single env's docstring reachable from the vector env for help()

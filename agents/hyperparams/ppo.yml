@@ -8,7 +8,7 @@ GullLanding-v0:
         max_action: 1.0
     - agents.wrappers.ScaledObservation
   # the *randomized* distribution (no wind): with the windy one (+-1.5 m/s, light Dryden)
-  # 40 % of episodes admit no successful landing even with foresight
+  # the open-loop search with foresight found no successful landing in 40 % of episodes
   # (scripts/landing_feasibility.py), and training on it gave 95 % / 0.036 m in randomized
   # against 98 % / 0.012 m without (seed 0, 3e6 steps, reward weights accuracy 30 / speed 10)
   env_kwargs:

@@ -27,9 +27,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .constants import ALPHA_STALL_RAD, PAPER_FIT
+from .jit import njit
 
 __all__ = [
     "PAPER",

@@ -21,10 +21,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .coefficients import _Coefficients, _coefficients_array
 from .constants import FLIGHT_DURATION_S, SIM_DT_S, TABLE1_V0_MPS
+from .jit import njit
 from .params import GullParams
 
 __all__ = ["accel", "rk4_step", "simulate", "Trajectory", "stage_times", "n_steps_for"]

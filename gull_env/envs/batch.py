@@ -90,12 +90,19 @@ def parse_actions(actions, n: int) -> np.ndarray:
     else:
         arr = np.asarray(actions) if not isinstance(actions, (str, bytes)) else np.asarray(None)
         if arr.dtype.kind not in "iuf" or (arr.ndim == 0 and n > 1):
-            raise TypeError(f"actions must be numbers in an array of shape ({n}, 1), got {type(actions).__name__} "
-                            f"{actions!r}" if n > 1 else f"action must be a number or an array of shape (1,), "
-                            f"got {type(actions).__name__} {actions!r}")
+            raise TypeError(
+                f"actions must be numbers in an array of shape ({n}, 1), got {type(actions).__name__} "
+                f"{actions!r}"
+                if n > 1
+                else f"action must be a number or an array of shape (1,), "
+                f"got {type(actions).__name__} {actions!r}"
+            )
         if arr.size != n:
-            raise ValueError(f"actions must have {n} entries (shape ({n}, 1)), got shape {arr.shape}" if n > 1
-                             else f"action must be one number (shape (1,)), got shape {arr.shape}")
+            raise ValueError(
+                f"actions must have {n} entries (shape ({n}, 1)), got shape {arr.shape}"
+                if n > 1
+                else f"action must be one number (shape (1,)), got shape {arr.shape}"
+            )
         a = arr.astype(np.float64).reshape(n)
     bad = ~np.isfinite(a)
     if bad.any():
@@ -212,8 +219,12 @@ class LandingBatch:
         if named.any():
             outcome = np.full(self.n, None, dtype=object)
             outcome[named] = _OUTCOME_NAMES[code[named]]
-            info.update(outcome=outcome, _outcome=named.copy(), t_s=_where(named, self.state[:, S_T]),
-                        _t_s=named.copy())
+            info.update(
+                outcome=outcome,
+                _outcome=named.copy(),
+                t_s=_where(named, self.state[:, S_T]),
+                _t_s=named.copy(),
+            )
         if stepped.any():
             terms = {name: _where(stepped, self.terms[m]) for m, name in enumerate(REWARD_TERMS)}
             info["reward_terms"] = _with_masks(terms, stepped)

@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from numba import njit
-
 from ..core.coefficients import coefficients_kernel
+from ..core.jit import njit
 from ..core.physics import rk4_step
 from .layout import (
     DITCHED,

@@ -177,7 +177,8 @@ class GullLandingEnv(gym.Env):
         if limit is not None and limit < self.config.max_frames and not self._warned_limit:
             self._warned_limit = True
             gym.logger.warn(
-                f"time_limit_s={self.config.time_limit_s} s needs {self.config.max_frames} frames, but gym.make's "
+                f"time_limit_s={self.config.time_limit_s} s needs {self.config.max_frames} frames, "
+                "but gym.make's "
                 f"TimeLimit ends episodes after max_episode_steps={limit}; pass "
                 f"max_episode_steps={self.config.max_frames} to gym.make"
             )

@@ -46,15 +46,30 @@ class GullLandingVectorEnv(VectorEnv):
         "render_fps": 60,
     }
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, *, max_episode_steps: int | None = None,
-                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **kwargs):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        *,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs,
+    ):
         if isinstance(num_envs, bool) or not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
-        mode = _AUTORESET_MODES.get(autoreset_mode, autoreset_mode) if isinstance(autoreset_mode, str) else autoreset_mode
+            raise ValueError(
+                f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}"
+            )
+        mode = (
+            _AUTORESET_MODES.get(autoreset_mode, autoreset_mode)
+            if isinstance(autoreset_mode, str)
+            else autoreset_mode
+        )
         if not isinstance(mode, AutoresetMode):
-            raise ValueError(f"autoreset_mode must be one of {', '.join(_AUTORESET_MODES)}, got {autoreset_mode!r}")
+            raise ValueError(
+                f"autoreset_mode must be one of {', '.join(_AUTORESET_MODES)}, got {autoreset_mode!r}"
+            )
         if max_episode_steps is not None:
             max_episode_steps = check_positive_int("max_episode_steps", max_episode_steps)
         self.num_envs = n = int(num_envs)
@@ -125,8 +140,10 @@ class GullLandingVectorEnv(VectorEnv):
         a = parse_actions(actions, self.num_envs)
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
-            raise RuntimeError(f"sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended; with autoreset_mode "
-                               "DISABLED, reset them first: reset(options={'reset_mask': mask})")
+            raise RuntimeError(
+                f"sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended; with autoreset_mode "
+                "DISABLED, reset them first: reset(options={'reset_mask': mask})"
+            )
         b = self._batch
         b.step(a)
         reset_now = self._autoreset.copy() if mode == AutoresetMode.NEXT_STEP else self._none
@@ -161,7 +178,9 @@ class GullLandingVectorEnv(VectorEnv):
             code[ended] = FLYING
             obs = b.add_noise(_rows_from(obs, b.obs, ended), np.flatnonzero(ended), self._rngs)
             info = b.batch_info(code, self._all, ~ended, self._none)
-            info.update(final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info, _final_info=ended.copy())
+            info.update(
+                final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info, _final_info=ended.copy()
+            )
         else:
             info = b.batch_info(code, self._all, self._all, ended & (code != FLYING))
         self._autoreset = terminated | truncated
@@ -176,8 +195,10 @@ class GullLandingVectorEnv(VectorEnv):
 
             self._renderer = Renderer(self.config, "rgb_array", self.metadata["render_fps"])
         b = self._batch
-        return tuple(self._renderer.draw(b.state[i], b.buoy[i], b.wind[i], self._trails[i])
-                     for i in range(self.num_envs))
+        return tuple(
+            self._renderer.draw(b.state[i], b.buoy[i], b.wind[i], self._trails[i])
+            for i in range(self.num_envs)
+        )
 
     def close_extras(self, **kwargs):
         if self._renderer is not None:

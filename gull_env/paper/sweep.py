@@ -21,10 +21,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from ..core.coefficients import PAPER, _coefficients_array
 from ..core.constants import ALPHA_STALL_RAD, FLIGHT_DURATION_S, SIM_DT_S
+from ..core.jit import njit
 from ..core.params import GullParams
 from ..core.physics import n_steps_for, rk4_step, stage_times
 

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pins
 import pytest
 
@@ -32,7 +33,22 @@ def test_committed_models_give_the_same_actions_on_fixed_observations(algo):
 
 
 def test_sweep_fit_patterns_and_counts_are_unchanged():
-    assert pins.sweep_result() == RECORDED["sweep"]
+    """The fit, patterns and counts exactly; J and the end states to rounding.
+
+    numba's LLVM fuses multiply-adds (FMA) as it sees fit, so a faster sweep kernel
+    (issue 14) may move J in its last bits: the recorded arrays (tests/data/pins_sweep.npz,
+    from the code before the move) are compared to 1e-12.
+    """
+    import gull_env
+
+    r = gull_env.sweep(gull_env.load_reference_flight(), v0=gull_env.TABLE1_V0_MPS)
+    assert list(r.best_fit) == RECORDED["sweep"]["best_fit"]
+    assert r.pattern_counts() == RECORDED["sweep"]["counts"]
+    assert r.best_J == pytest.approx(float.fromhex(RECORDED["sweep"]["best_J"]), rel=1e-12)
+    ref = np.load(pins.PINS_PATH.parent / "pins_sweep.npz")
+    np.testing.assert_array_equal(r.pattern_code, ref["pattern_code"])
+    np.testing.assert_allclose(r.J, ref["J"], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(r.final_state, ref["final_state"], rtol=1e-12, atol=1e-12)
 
 
 def test_evaluation_table_is_unchanged():

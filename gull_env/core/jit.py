@@ -7,8 +7,9 @@ function of the package is stamped with one hash of all the package's ``.py`` fi
 change any of them and every kernel recompiles on its next call.
 
 The cache lives where numba would put it (``__pycache__`` beside the source, else the
-user-wide cache directory, or ``NUMBA_CACHE_DIR``). Where none is writable (a read-only
-install without a home directory), the kernels compile in memory, with one warning.
+user-wide cache directory, or ``NUMBA_CACHE_DIR``); ``GULL_DISABLE_CACHE=1`` turns it
+off. Where none is writable (a read-only install without a home directory), the
+kernels compile in memory, with one warning.
 This relies on numba's cache-locator classes (``numba.core.caching``); if they ever go
 away, :func:`njit` falls back to numba's own ``cache=True``.
 """
@@ -16,6 +17,7 @@ away, :func:`njit` falls back to numba's own ``cache=True``.
 from __future__ import annotations
 
 import hashlib
+import os
 import warnings
 from functools import lru_cache
 from pathlib import Path
@@ -75,6 +77,8 @@ def njit(fn=None, **options):
     if fn is None:
         return lambda f: njit(f, **options)
     options.pop("cache", None)
+    if os.environ.get("GULL_DISABLE_CACHE", "") not in ("", "0"):  # compile in memory, cache nothing
+        return numba.njit(**options)(fn)
     if _CACHE is None:  # pragma: no cover
         return numba.njit(cache=True, **options)(fn)
     dispatcher = numba.njit(**options)(fn)

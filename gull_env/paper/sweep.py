@@ -21,13 +21,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import prange
 
 from ..core.coefficients import PAPER, _coefficients_array
 from ..core.constants import ALPHA_STALL_RAD, FLIGHT_DURATION_S, SIM_DT_S
 from ..core.jit import njit
 from ..core.params import GullParams
 from ..core.physics import n_steps_for, rk4_step, stage_times
+from ..core.threads import run_ranges
 
 __all__ = ["sweep", "SweepResult", "PATTERNS", "nearest_x_cost", "classify", "paper_grid"]
 
@@ -69,6 +69,13 @@ def nearest_x_cost(xm, zm, xd, zd):
     Exact and O((runs + I) log N): the model path is split into monotone runs
     of x', and each run is searched by bisection.
     """
+    starts, ends, dirs, r = _monotone_runs(xm)
+    return _cost_over_runs(xm, zm, xd, zd, starts, ends, dirs, r)
+
+
+@njit(cache=True)
+def _monotone_runs(xm):
+    """(starts, ends, dirs, count) of the maximal monotone runs of x' (dir +1 or -1)."""
     n = xm.size
     starts = np.empty(n, np.int64)
     ends = np.empty(n, np.int64)
@@ -94,6 +101,11 @@ def nearest_x_cost(xm, zm, xd, zd):
     ends[r] = n - 1
     dirs[r] = d if d != 0 else 1
     r += 1
+    return starts, ends, dirs, r
+
+
+@njit(cache=True)
+def _cost_over_runs(xm, zm, xd, zd, starts, ends, dirs, r):
     total = 0.0
     for i in range(xd.size):
         best = -1
@@ -117,24 +129,27 @@ def classify(vx, vz):
     return 0
 
 
-@njit(cache=True, parallel=True)
-def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cost, final):
+@njit(cache=True, nogil=True)
+def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cost, final, blk_lo, blk_hi):
     """Integrate every (cls[b], cds[b]) trajectory and score it.
 
     f_l, f_d: unit coefficient shapes C_l/C_l_max, (C_d - cd0)/C_d_max of the
     paper model at the 2N+1 stage times (the model is linear in C_l_max and
-    C_d_max, so the shapes are evaluated once for the whole grid).
+    C_d_max, so the shapes are evaluated once for the whole grid). Blocks of
+    _LANES trajectories from ``blk_lo`` to ``blk_hi``; ranges of blocks run on
+    threads (:func:`gull_env.core.threads.run_ranges`).
     """
     n_steps = (f_l.size - 1) // 2
     n_traj = cls.size
-    n_blocks = (n_traj + _LANES - 1) // _LANES
-    for blk in prange(n_blocks):
-        # path[n, j] = x' and path[n, L + j] = z of lane j after step n
-        path = np.empty((n_steps + 1, 2 * _LANES))
+    # path[j, n] = x' and path[L + j, n] = z of lane j after step n: a contiguous row per lane
+    path = np.empty((2 * _LANES, n_steps + 1))
+    one = np.empty((3, 1), np.int64)  # the single run (start 0, end n_steps, increasing)
+    one[0, 0], one[1, 0], one[2, 0] = 0, n_steps, 1
+    for blk in range(blk_lo, blk_hi):
         # one array for all lane state, rows of L: x, z, vx, vz, C_l_max, C_d_max,
         # min v_x', max v_z. Keeping the compute loop free of stores to other
         # arrays lets LLVM prove no aliasing and vectorise it across lanes.
-        st = np.empty(8 * _LANES)
+        st = np.empty(9 * _LANES)
         for j in range(_LANES):
             b = min(blk * _LANES + j, n_traj - 1)
             st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = (
@@ -147,8 +162,9 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
             st[5 * _LANES + j] = cds[b]
             st[6 * _LANES + j] = state0[2]
             st[7 * _LANES + j] = state0[3]
-            path[0, j] = state0[0]
-            path[0, _LANES + j] = state0[1]
+            st[8 * _LANES + j] = math.inf  # smallest x' increment
+            path[j, 0] = state0[0]
+            path[_LANES + j, 0] = state0[1]
         for n in range(n_steps):
             i = 2 * n
             l0, lm, l1 = f_l[i], f_l[i + 1], f_l[i + 2]
@@ -183,17 +199,18 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
                 st[3 * _LANES + j] = vz
                 st[6 * _LANES + j] = min(st[6 * _LANES + j], vx)
                 st[7 * _LANES + j] = max(st[7 * _LANES + j], vz)
-            row = path[n + 1]
             for j in range(_LANES):
-                row[j] = st[j]
-                row[_LANES + j] = st[_LANES + j]
+                st[8 * _LANES + j] = min(st[8 * _LANES + j], st[j] - path[j, n])
+                path[j, n + 1] = st[j]
+                path[_LANES + j, n + 1] = st[_LANES + j]
         for j in range(_LANES):
             b = blk * _LANES + j
             if b < n_traj:
                 pattern[b] = 2 if st[6 * _LANES + j] < 0.0 else (1 if st[7 * _LANES + j] > 0.0 else 0)
-                cost[b] = nearest_x_cost(
-                    np.ascontiguousarray(path[:, j]), np.ascontiguousarray(path[:, _LANES + j]), xd, zd
-                )
+                if st[8 * _LANES + j] >= 0.0:  # x' never decreases: one run (what _monotone_runs finds)
+                    cost[b] = _cost_over_runs(path[j], path[_LANES + j], xd, zd, one[0], one[1], one[2], 1)
+                else:
+                    cost[b] = nearest_x_cost(path[j], path[_LANES + j], xd, zd)
                 for c in range(4):
                     final[b, c] = st[c * _LANES + j]
 
@@ -274,7 +291,9 @@ def sweep(
     cost = np.empty(cls.size)
     final = np.empty((cls.size, 4))
     state0 = np.array([flight.x[0], flight.z[0], v0[0], v0[1]], dtype=np.float64)
-    _sweep_kernel(
+    xd = np.ascontiguousarray(flight.x, dtype=np.float64)
+    zd = np.ascontiguousarray(flight.z, dtype=np.float64)
+    args = (
         f_l,
         f_d,
         float(cd0),
@@ -284,11 +303,14 @@ def sweep(
         float(dt),
         params.k_per_m,
         params.g_mps2,
-        np.ascontiguousarray(flight.x, dtype=np.float64),
-        np.ascontiguousarray(flight.z, dtype=np.float64),
+        xd,
+        zd,
         pattern,
         cost,
         final,
+    )
+    run_ranges(
+        lambda lo, hi: _sweep_kernel(*args, lo, hi), (cls.size + _LANES - 1) // _LANES, min_rows_per_thread=8
     )
     shape = (cl_axis.size, cd_axis.size)
     J = cost.reshape(shape)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -13,6 +14,7 @@ from gull_env.envs.layout import OBS_ALPHA, OBS_DX, OBS_DZ
 
 from .policies import HAND_POLICIES, make_policy
 from .scenarios import SCENARIO_SEEDS, SCENARIOS, scenario_kwargs
+from .torch_threads import torch_threads
 
 __all__ = ["evaluate", "run_episodes", "POLICY_NAMES", "METRICS", "flare_onset_s"]
 
@@ -206,13 +208,15 @@ def evaluate(
     runs: dict = {}
     t0 = time.perf_counter()
     bar = tqdm(total=len(resolved) * len(scenarios), desc="gull evaluate", unit="run", disable=not progress)
-    for name, pol in resolved.items():
-        results[name] = {}
-        for s in scenarios:
-            run = run_episodes(pol, s, episodes)
-            runs[(name, s)] = run
-            results[name][s] = summarise(run)
-            bar.update()
+    uses_torch = any(name not in HAND_POLICIES for name in resolved)
+    with torch_threads() if uses_torch else contextlib.nullcontext():
+        for name, pol in resolved.items():
+            results[name] = {}
+            for s in scenarios:
+                run = run_episodes(pol, s, episodes)
+                runs[(name, s)] = run
+                results[name][s] = summarise(run)
+                bar.update()
     bar.close()
     strategies = {
         name: strategy(runs[(name, "nominal")]["traces"][0]) for name in resolved if (name, "nominal") in runs

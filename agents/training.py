@@ -14,6 +14,7 @@ from gull_env.core.checks import check_positive_int, refuse_overwrite
 from .agent_env import DEFAULT_WRAPPERS, make_agent_env, wrapper_chain
 from .hyperparams import ENV_ID, algo_kwargs, check_algo, load_hyperparams
 from .loading import agent_policy
+from .torch_threads import torch_threads
 
 __all__ = ["train"]
 
@@ -42,9 +43,10 @@ def train(
     ``out`` with suffix .curve.csv (a diagnostic learning curve: it does not change the
     training, and its time is left out of ``wall_time_s``).
 
-    ``num_threads``: PyTorch's intra-op threads (rl-zoo3's ``--num-threads``); None keeps
-    PyTorch's default. The thread count can change the last bits of the float sums, so the
-    count used is recorded in the JSON.
+    ``num_threads``: PyTorch's intra-op threads (rl-zoo3's ``--num-threads``); None: one,
+    unless OMP_NUM_THREADS or MKL_NUM_THREADS is set (:mod:`agents.torch_threads`). The
+    thread count can change the last bits of the float sums, so the count used is recorded
+    in the JSON.
 
     ``vec_env``: "batched" collects through :class:`agents.sb3_vec_env.BatchedAgentVecEnv` (one
     kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
@@ -168,20 +170,13 @@ def _make_vec_env(vec_env: str, n_envs: int, env_kwargs: dict, wrappers, seed: i
 def _learn(model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve) -> tuple[float, int]:
     """Run ``model.learn``; (wall time [s] without the curve's evaluations, PyTorch threads used).
 
-    ``num_threads`` is set for the run and restored afterwards, even on failure.
+    ``num_threads`` (default: :func:`agents.torch_threads.torch_threads`'s) is set for the run
+    and restored afterwards, even on failure.
     """
-    import torch
-
-    threads_before = torch.get_num_threads()
-    t0 = time.perf_counter()
-    try:
-        if num_threads is not None:
-            torch.set_num_threads(int(num_threads))
+    with torch_threads(num_threads) as used:
+        t0 = time.perf_counter()
         model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=log_name, callback=curve)
-        wall = time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0)
-        return wall, torch.get_num_threads()
-    finally:
-        torch.set_num_threads(threads_before)
+        return time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0), used
 
 
 def _versions() -> dict:

@@ -139,7 +139,8 @@ def _add_train(sub, scenarios) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="PyTorch threads (default: PyTorch's own; 1 was faster here for these small networks)",
+        help="PyTorch threads (default: 1, faster for these small networks, unless OMP_NUM_THREADS "
+        "or MKL_NUM_THREADS is set)",
     )
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")

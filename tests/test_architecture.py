@@ -144,7 +144,10 @@ def test_no_function_over_80_lines_but_documented_numba_kernels():
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 n = node.end_lineno - node.lineno + 1
                 doc = ast.get_docstring(node) or ""
-                kernel = "numba" in path.read_text() and "Parts:" in doc
+                jitted = any("njit" in ast.unparse(d) for d in node.decorator_list) or (
+                    f")({node.name})" in path.read_text()  # frame_kernel = njit(...)(_frame_kernel)
+                )
+                kernel = jitted and "Parts:" in doc
                 if n > MAX_FUNCTION_LINES and not kernel:
                     long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {n} lines")
     assert not long, long

@@ -138,6 +138,11 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
     C_d_max, so the shapes are evaluated once for the whole grid). Blocks of
     _LANES trajectories from ``blk_lo`` to ``blk_hi``; ranges of blocks run on
     threads (:func:`gull_env.core.threads.run_ranges`).
+
+    Parts: per block, (1) the lanes' start state and coefficients into ``st``; (2) the
+    RK4 steps, all lanes at once (the loop LLVM vectorises), tracking min v_x', max
+    v_z and the smallest x' increment, and storing each lane's path; (3) per lane, the
+    pattern, J (on one run when x' never decreases) and the end state.
     """
     n_steps = (f_l.size - 1) // 2
     n_traj = cls.size

@@ -87,6 +87,7 @@ class GullLandingVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, bool)
         self._steps = np.zeros(n, np.int64)
         self._rngs: list[np.random.Generator] = []
+        self._last_obs = np.zeros((n, *self.single_observation_space.shape), np.float32)
         self._renderer = None
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
 
@@ -133,8 +134,10 @@ class GullLandingVectorEnv(VectorEnv):
             self._seed(seed)
         self._reset_rows(rows, options)
         b = self._batch
-        obs = b.add_noise(b.obs.copy(), np.flatnonzero(rows), self._rngs)
-        return obs, b.batch_info(b.outcome * 0, rows, self._none, self._none)
+        # sub-envs not in reset_mask keep the observation they last returned
+        obs = b.add_noise(_rows_from(self._last_obs, b.obs, rows), np.flatnonzero(rows), self._rngs)
+        self._last_obs = obs
+        return obs.copy(), b.batch_info(b.outcome * 0, rows, self._none, self._none)
 
     def step(self, actions):
         a = parse_actions(actions, self.num_envs)
@@ -184,7 +187,8 @@ class GullLandingVectorEnv(VectorEnv):
         else:
             info = b.batch_info(code, self._all, self._all, ended & (code != FLYING))
         self._autoreset = terminated | truncated
-        return obs, reward, terminated, truncated, info
+        self._last_obs = obs
+        return obs.copy(), reward, terminated, truncated, info
 
     def render(self):
         """A tuple of rgb_array frames, one per sub-env (None without a render_mode)."""

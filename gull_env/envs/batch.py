@@ -115,8 +115,11 @@ def parse_actions(actions, n: int) -> np.ndarray:
 class LandingBatch:
     """``n`` GullLanding episodes as arrays, stepped together by one kernel call."""
 
-    def __init__(self, cfg: LandingConfig, n: int):
+    def __init__(self, cfg: LandingConfig, n: int, fresh_outputs: bool = False):
+        """``fresh_outputs``: each step writes the touchdown values and reward terms into new
+        arrays, which the vector env's info then hands out without copying them."""
         self.cfg, self.n = cfg, n
+        self.fresh_outputs = fresh_outputs
         self.params = cfg.kernel_params()
         self.weights = cfg.weights_array()
         self.noise_std = np.array(cfg.obs_noise_std)
@@ -132,8 +135,8 @@ class LandingBatch:
         self.offset = np.zeros((n, 2))
         self.turb = np.zeros((n, 2))
         self.outcome = np.zeros(n, np.int64)
-        self.touchdown = np.zeros((len(TOUCHDOWN_FIELDS), n))  # field-major: each field is a contiguous row
-        self.terms = np.zeros((len(REWARD_TERMS), n))
+        self.touchdown = np.zeros((n, len(TOUCHDOWN_FIELDS)))
+        self.terms = np.zeros((n, len(REWARD_TERMS)))
         self.reward = np.zeros(n)
         self.obs = np.zeros((n, len(OBS_NAMES)), np.float32)
 
@@ -159,6 +162,9 @@ class LandingBatch:
     def step(self, actions: np.ndarray) -> None:
         """Advance every row by one frame with raw, finite ``actions`` (n,)."""
         self.action[:] = actions
+        if self.fresh_outputs:
+            self.touchdown = np.empty_like(self.touchdown)
+            self.terms = np.empty_like(self.terms)
         if self.cfg.time_varying_wind:
             self.wind[:] = frame_wind(self.cfg, self.state[:, S_T], self.offset, self.turb)
         run_ranges(self._step_rows, self.n, ROWS_PER_THREAD)
@@ -172,8 +178,8 @@ class LandingBatch:
             self.params,
             self.weights,
             self.outcome[lo:hi],
-            self.touchdown[:, lo:hi],
-            self.terms[:, lo:hi],
+            self.touchdown[lo:hi],
+            self.terms[lo:hi],
             self.reward[lo:hi],
             self.obs[lo:hi],
         )
@@ -200,25 +206,33 @@ class LandingBatch:
         info = {
             "outcome": OUTCOMES[code],
             "t_s": float(self.state[i, S_T]),
-            "reward_terms": {name: float(self.terms[m, i]) for m, name in enumerate(REWARD_TERMS)},
+            "reward_terms": {name: float(self.terms[i, m]) for m, name in enumerate(REWARD_TERMS)},
         }
         if code != FLYING:
-            td = self.touchdown[:, i]
+            td = self.touchdown[i]
             info["touchdown"] = {name: float(td[m]) for m, name in _TD_VALUES}
             info["touchdown"]["success"] = bool(td[TD_SUCCESS])
         return info
 
-    def batch_info(self, code: np.ndarray, named: np.ndarray, stepped: np.ndarray, ended: np.ndarray) -> dict:
+    def batch_info(
+        self, code: np.ndarray, named: np.ndarray, stepped: np.ndarray, ended: np.ndarray, copy: bool = True
+    ) -> dict:
         """The vector env's info, shaped as Gymnasium's SyncVectorEnv builds it from the single envs' infos.
 
         Every key ``k`` comes with a boolean mask ``_k`` of the sub-envs that have it (nested
         dicts too). ``named`` rows have ``outcome`` (from ``code``) and ``t_s``; ``stepped`` rows
         ``reward_terms``; ``ended`` rows ``touchdown``. Other rows hold None (names) or 0.
+        With ``copy=False`` (fresh outputs only) the step's own arrays are handed out, their
+        other rows zeroed in place.
         """
+        pick = _where if copy else _zero_rows
         info: dict = {}
-        if named.any():
+        if named.all():
+            outcome = _OUTCOME_NAMES[code]
+        elif named.any():
             outcome = np.full(self.n, None, dtype=object)
             outcome[named] = _OUTCOME_NAMES[code[named]]
+        if named.any():
             info.update(
                 outcome=outcome,
                 _outcome=named.copy(),
@@ -226,19 +240,36 @@ class LandingBatch:
                 _t_s=named.copy(),
             )
         if stepped.any():
-            terms = {name: _where(stepped, self.terms[m]) for m, name in enumerate(REWARD_TERMS)}
+            all_terms = pick(stepped, self.terms).T  # a row (a strided view) per term
+            terms = {name: all_terms[m] for m, name in enumerate(REWARD_TERMS)}
             info["reward_terms"] = _with_masks(terms, stepped)
             info["_reward_terms"] = stepped.copy()
         if ended.any():
-            td = {name: _where(ended, self.touchdown[m]) for m, name in _TD_VALUES}
-            td["success"] = ended & (self.touchdown[TD_SUCCESS] > 0.0)
+            all_td = (
+                _where(ended, self.touchdown)
+                if copy
+                else _zero_rows(ended, self.touchdown, self.outcome != FLYING)
+            ).T
+            td = {name: all_td[m] for m, name in _TD_VALUES}
+            td["success"] = ended & (self.touchdown[:, TD_SUCCESS] > 0.0)
             info["touchdown"] = _with_masks(td, ended)
             info["_touchdown"] = ended.copy()
         return info
 
 
+def _zero_rows(mask: np.ndarray, values: np.ndarray, nonzero: np.ndarray | None = None) -> np.ndarray:
+    """``values`` with the rows outside ``mask`` zeroed in place (only those in ``nonzero``, if given)."""
+    stale = ~mask if nonzero is None else nonzero & ~mask
+    if stale.any():
+        values[stale] = 0.0
+    return values
+
+
 def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
-    return values.copy() if mask.all() else np.where(mask, values, 0.0)
+    """A copy of ``values`` (rows first) with the rows outside ``mask`` zeroed."""
+    out = values.copy()
+    out[~mask] = 0.0
+    return out
 
 
 def _with_masks(values: dict, mask: np.ndarray) -> dict:

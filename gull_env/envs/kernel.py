@@ -111,113 +111,23 @@ def _crossing(a, b, level):
     return 2.0
 
 
-@njit(cache=True, inline="always")
-def _segment_event(p, x, z, vx, vz, nx, nz, nvx, nvz, xb, zb):
-    """(s, code) of the first event on the segment (x, z) -> (nx, nz), s in [0, 1]; FLYING if none.
-
-    Landing is the closest approach within the capture radius; the other events are
-    crossings of a level by the linearly interpolated segment.
-    """
-    radius = p.capture_radius_m
-    s_best = 2.0
-    c_best = FLYING
-    px, pz = x - xb, z - zb
-    dx, dz = nx - x, nz - z
-    seg2 = dx * dx + dz * dz
-    s_near = 0.0 if seg2 == 0.0 else min(max(-(px * dx + pz * dz) / seg2, 0.0), 1.0)
-    if s_near < 1.0:
-        qx, qz = px + s_near * dx, pz + s_near * dz
-        if qx * qx + qz * qz <= radius * radius:
-            s_best, c_best = s_near, LANDED
-    s = _crossing(-z, -nz, -p.water_z_m)  # z falls through the water level
-    if s < s_best:
-        s_best, c_best = s, DITCHED
-    if nvx > 0.0 and nx - xb > radius:  # past the buoy and moving away
-        s = _crossing(x - xb, nx - xb, radius) if x - xb < radius else 0.0
-        if s < s_best:
-            s_best, c_best = s, OVERSHOT
-    s = _crossing(z, nz, p.z_max_m)
-    if s < s_best:
-        s_best, c_best = s, OUT_OF_BOUNDS
-    s = _crossing(xb - x, xb - nx, p.x_back_m)
-    if s < s_best:
-        s_best, c_best = s, OUT_OF_BOUNDS
-    if s_best > 1.0 and math.sqrt(nvx * nvx + nvz * nvz) > p.v_max_mps:
-        s_best, c_best = 1.0, OUT_OF_BOUNDS
-    if p.somersault_terminates > 0.0:
-        s = _crossing(-vx, -nvx, 0.0)
-        if s < s_best:
-            s_best, c_best = s, SOMERSAULT
-    return s_best, c_best
-
-
-@njit(cache=True, inline="always")
-def _finish_row(
-    state,
-    buoy,
-    p,
-    weights,
-    i,
-    code,
-    ex,
-    ez,
-    evx,
-    evz,
-    ea,
-    et,
-    a0,
-    d_start,
-    stall_time,
-    outcome,
-    touchdown,
-    terms,
-    reward,
-    obs,
-):
-    """Store row ``i``'s end state, touchdown values, weighted reward terms, reward and observation."""
-    xb, zb = buoy[i, 0], buoy[i, 1]
-    state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ] = ex, ez, evx, evz
-    state[i, S_ALPHA], state[i, S_T] = ea, et
-    miss = math.sqrt((ex - xb) ** 2 + (ez - zb) ** 2)
-    speed = math.sqrt(evx * evx + evz * evz)
-    outcome[i] = code
-    touchdown[TD_MISS, i], touchdown[TD_SPEED, i], touchdown[TD_VX, i] = miss, speed, evx
-    touchdown[TD_VZ, i], touchdown[TD_ALPHA, i], touchdown[TD_TIME, i] = evz, ea, et
-    success = code == LANDED and speed <= p.safe_speed_mps
-    touchdown[TD_SUCCESS, i] = 1.0 if success else 0.0
-    # ---- reward terms (weighted), each named in layout.REWARD_TERMS ----
-    done = code != FLYING
-    ditch = code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT  # noqa: SIM109 (numba)
-    terms[R_PROGRESS, i] = weights[R_PROGRESS] * (d_start - miss)
-    terms[R_ACCURACY, i] = -weights[R_ACCURACY] * miss if done else 0.0
-    speed_term = -weights[R_TOUCHDOWN_SPEED] * (speed - p.touchdown_speed_ref_mps)
-    terms[R_TOUCHDOWN_SPEED, i] = speed_term if done else 0.0
-    terms[R_SUCCESS, i] = weights[R_SUCCESS] if success else 0.0
-    terms[R_DITCH, i] = -weights[R_DITCH] if ditch else 0.0
-    terms[R_STALL, i] = -weights[R_STALL] * stall_time
-    terms[R_EFFORT, i] = -weights[R_EFFORT] * (ea - a0) ** 2
-    r = 0.0
-    for m in range(terms.shape[0]):
-        r += terms[m, i]
-    reward[i] = r
-    write_obs(state, buoy, p, i, obs)
-
-
 def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, terms, reward, obs):
     """Advance every environment of the batch by one control frame.
 
-    Parts: per row, (1) the command from the raw action, clipped, and the distance to
-    the buoy; (2) the sub-steps, each one RK4 step of the core with alpha sampled at
-    its stages (one coefficient evaluation per frame when alpha is held), the stall
-    time, and the first event on the segment flown (:func:`_segment_event`),
-    interpolated; (3) the time limit; (4) :func:`_finish_row`: touchdown values,
-    weighted reward terms, reward and observation.
+    Parts: (1) the command from the raw action, clipped to the action space; (2) the
+    sub-steps, each an RK4 step of the core with alpha sampled at its stages (one
+    coefficient evaluation per frame when alpha is held), the stall time, and the
+    events on the segment it flew (landing by closest approach, ditching, overshoot,
+    leaving the region, somersault), the first one interpolated; (3) the time limit;
+    (4) the touchdown values (0 while flying); (5) the weighted reward terms and their
+    sum; (6) the observation.
 
-    Arrays (names in :mod:`gull_env.envs.layout`): state (N, STATE_FIELDS), updated in
-    place; buoy (N, 2); action (N,) raw actions (finite); wind (N, 2) for this frame;
-    ``p`` a KernelParams; weights (REWARD_TERMS,). Outputs: outcome (N,) a code of
-    OUTCOMES; touchdown (TOUCHDOWN_FIELDS, N) at the interpolated event, or at the frame
-    end on truncation; terms (REWARD_TERMS, N); reward (N,); obs (N, OBS_NAMES) float32.
+    Arrays (columns named in :mod:`gull_env.envs.layout`): state (N, STATE_FIELDS),
+    updated in place; buoy (N, 2); action (N,) raw actions (finite); wind (N, 2) for
+    this frame; ``p`` a KernelParams; weights (REWARD_TERMS,). Outputs: outcome (N,) a
+    code of OUTCOMES; touchdown (N, TOUCHDOWN_FIELDS) at the interpolated event, or at
+    the frame end on truncation; terms (N, REWARD_TERMS); reward (N,); obs (N, OBS_NAMES)
+    float32.
     """
     rate_mode = int(p.rate_mode)
     lo, hi, lag = p.alpha_low_rad, p.alpha_high_rad, p.wing_lag_s
@@ -227,7 +137,8 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
     n_sub = int(p.substeps)
     frame_dt = p.frame_dt_s
     h = frame_dt / n_sub
-    held = rate_mode == 0 and lag <= 0.0  # alpha is the command all frame
+    radius = p.capture_radius_m
+    held = rate_mode == 0 and lag <= 0.0  # alpha is the command all frame: one coefficient evaluation
     for i in range(state.shape[0]):
         x, z, vx, vz = state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ]
         a0, t = state[i, S_ALPHA], state[i, S_T]
@@ -237,7 +148,8 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
         d_start = math.sqrt((x - xb) ** 2 + (z - zb) ** 2)
         code = FLYING
         stall_time = 0.0
-        ex, ez, evx, evz, ea, et = x, z, vx, vz, a0, t  # end-of-event values
+        # end-of-event values
+        ex, ez, evx, evz, ea, et = x, z, vx, vz, a0, t
         cl_start, cd_start = coefficients_kernel(model, cmd, cl_max, cd_max, a_s, cd_par)
         cl_mid, cd_mid = cl_end, cd_end = cl_start, cd_start
         for j in range(n_sub):
@@ -273,10 +185,39 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
             ux, uz = nvx - wx, nvz - wz
             if math.sqrt(ux * ux + uz * uz) < p.stall_speed_mps:
                 stall_time += h
-            s_best, c_best = _segment_event(p, x, z, vx, vz, nx, nz, nvx, nvz, xb, zb)
+            # ---- events on the segment (x, z) -> (nx, nz), linear in s ----
+            s_best = 2.0
+            c_best = FLYING
+            px, pz = x - xb, z - zb
+            dx, dz = nx - x, nz - z
+            seg2 = dx * dx + dz * dz
+            s_near = 0.0 if seg2 == 0.0 else min(max(-(px * dx + pz * dz) / seg2, 0.0), 1.0)
+            if s_near < 1.0:
+                qx, qz = px + s_near * dx, pz + s_near * dz
+                if qx * qx + qz * qz <= radius * radius:
+                    s_best, c_best = s_near, LANDED
+            s = _crossing(-z, -nz, -p.water_z_m)  # z falls through the water level
+            if s < s_best:
+                s_best, c_best = s, DITCHED
+            if nvx > 0.0 and nx - xb > radius:  # past the buoy and moving away
+                s = _crossing(x - xb, nx - xb, radius) if x - xb < radius else 0.0
+                if s < s_best:
+                    s_best, c_best = s, OVERSHOT
+            s = _crossing(z, nz, p.z_max_m)
+            if s < s_best:
+                s_best, c_best = s, OUT_OF_BOUNDS
+            s = _crossing(xb - x, xb - nx, p.x_back_m)
+            if s < s_best:
+                s_best, c_best = s, OUT_OF_BOUNDS
+            if s_best > 1.0 and math.sqrt(nvx * nvx + nvz * nvz) > p.v_max_mps:
+                s_best, c_best = 1.0, OUT_OF_BOUNDS
+            if p.somersault_terminates > 0.0:
+                s = _crossing(-vx, -nvx, 0.0)
+                if s < s_best:
+                    s_best, c_best = s, SOMERSAULT
             if c_best != FLYING:
                 code = c_best
-                ex, ez = x + s_best * (nx - x), z + s_best * (nz - z)
+                ex, ez = x + s_best * dx, z + s_best * dz
                 evx, evz = vx + s_best * (nvx - vx), vz + s_best * (nvz - vz)
                 ea = al_start + s_best * (al_end - al_start)
                 et = t + ta + s_best * h
@@ -288,28 +229,37 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
             state[i, S_FRAME] += 1.0
             if state[i, S_FRAME] >= p.max_frames:
                 code = TIME_LIMIT
-        _finish_row(
-            state,
-            buoy,
-            p,
-            weights,
-            i,
-            code,
-            ex,
-            ez,
-            evx,
-            evz,
-            ea,
-            et,
-            a0,
-            d_start,
-            stall_time,
-            outcome,
-            touchdown,
-            terms,
-            reward,
-            obs,
+        state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ] = ex, ez, evx, evz
+        state[i, S_ALPHA], state[i, S_T] = ea, et
+        miss = math.sqrt((ex - xb) ** 2 + (ez - zb) ** 2)
+        speed = math.sqrt(evx * evx + evz * evz)
+        outcome[i] = code
+        if code == FLYING:  # no end event: the row stays 0, as a vector env's info has it
+            miss_td, speed_td, evx_td, evz_td, ea_td, et_td = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        else:
+            miss_td, speed_td, evx_td, evz_td, ea_td, et_td = miss, speed, evx, evz, ea, et
+        touchdown[i, TD_MISS], touchdown[i, TD_SPEED], touchdown[i, TD_VX] = miss_td, speed_td, evx_td
+        touchdown[i, TD_VZ], touchdown[i, TD_ALPHA], touchdown[i, TD_TIME] = evz_td, ea_td, et_td
+        success = code == LANDED and speed <= p.safe_speed_mps
+        touchdown[i, TD_SUCCESS] = 1.0 if success else 0.0
+        # ---- reward terms (weighted), each named in layout.REWARD_TERMS ----
+        done = code != FLYING
+        terms[i, R_PROGRESS] = weights[R_PROGRESS] * (d_start - miss)
+        terms[i, R_ACCURACY] = -weights[R_ACCURACY] * miss if done else 0.0
+        terms[i, R_TOUCHDOWN_SPEED] = (
+            -weights[R_TOUCHDOWN_SPEED] * (speed - p.touchdown_speed_ref_mps) if done else 0.0
         )
+        terms[i, R_SUCCESS] = weights[R_SUCCESS] if success else 0.0
+        terms[i, R_DITCH] = (
+            -weights[R_DITCH] if (code == DITCHED or code == OUT_OF_BOUNDS or code == SOMERSAULT) else 0.0  # noqa: SIM109 (numba)
+        )
+        terms[i, R_STALL] = -weights[R_STALL] * stall_time
+        terms[i, R_EFFORT] = -weights[R_EFFORT] * (ea - a0) ** 2
+        r = 0.0
+        for m in range(terms.shape[1]):
+            r += terms[i, m]
+        reward[i] = r
+        write_obs(state, buoy, p, i, obs)
 
 
 @njit(cache=True, nogil=True)

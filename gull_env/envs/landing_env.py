@@ -31,8 +31,9 @@ class GullLandingEnv(gym.Env):
     [-0.5, 1.8] (the reference trace spans 0.38-1.36 rad). It is held for the frame (or followed
     with a first-order lag of `wing_lag_s`). With `action_mode="alpha_rate"` the action is
     d(alpha)/dt [rad/s] in [-max_alpha_rate_radps, max_alpha_rate_radps] and alpha is
-    integrated and kept within [alpha_low_rad, alpha_high_rad]. Actions outside the bounds are
-    clipped to them; a NaN or infinite action raises `ValueError`.
+    integrated and kept within [alpha_low_rad, alpha_high_rad]. Actions outside the space are
+    clipped to its (float32) bounds, as `gymnasium.wrappers.ClipAction` would; a NaN or
+    infinite action raises `ValueError`, a non-numeric one `TypeError`.
 
     ## Observation Space
 
@@ -92,7 +93,8 @@ class GullLandingEnv(gym.Env):
       speed > `v_max_mps`;
     - `somersault` (terminated, only with `somersault_terminates=True`): v_x' turns negative;
     - `time_limit` (truncated): `time_limit_s` (3 s) is reached, at the first frame boundary at
-      or after it;
+      or after it (180 frames, also registered as `max_episode_steps`; with a longer
+      `time_limit_s`, pass a matching `max_episode_steps` to `gym.make`, which warns otherwise);
     - `flying` while the episode runs.
 
     At the end of every episode `info["touchdown"]` holds `miss_distance_m`, `speed_mps`,
@@ -129,6 +131,12 @@ class GullLandingEnv(gym.Env):
     ## Version History
 
     - v0: initial version.
+    - v0, Gymnasium conformance (no episode with actions inside the action space changed; the
+      fingerprint in `tests/test_pins.py` is bit-identical): registered with
+      `max_episode_steps=180`; out-of-space actions clipped to the space's float32 bounds (they
+      were clipped to the float64 bounds, one ulp away at 1.8); `TypeError` for a non-numeric
+      action. The vector env gained Gymnasium's info masks, the three autoreset modes,
+      `max_episode_steps` and one rendered frame per sub-env.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}

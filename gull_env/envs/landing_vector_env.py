@@ -81,7 +81,7 @@ class GullLandingVectorEnv(VectorEnv):
         self.single_action_space, self.single_observation_space = cfg.spaces()
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
-        self._batch = LandingBatch(cfg, n)
+        self._batch = LandingBatch(cfg, n, fresh_outputs=True)
         self._all = np.ones(n, bool)
         self._none = np.zeros(n, bool)
         self._autoreset = np.zeros(n, bool)
@@ -151,9 +151,10 @@ class GullLandingVectorEnv(VectorEnv):
         b.step(a)
         reset_now = self._autoreset.copy() if mode == AutoresetMode.NEXT_STEP else self._none
         live = ~reset_now
-        b.advance_turbulence(np.flatnonzero(live), self._rngs)
+        if self.config.turbulence is not None:
+            b.advance_turbulence(np.flatnonzero(live), self._rngs)
         code = b.outcome.copy()
-        self._steps[live] += 1
+        self._steps += live
         truncated = code == TIME_LIMIT
         if self.max_episode_steps is not None:
             truncated |= live & (self._steps >= self.max_episode_steps)
@@ -163,15 +164,17 @@ class GullLandingVectorEnv(VectorEnv):
         if self.render_mode is not None:
             for i in np.flatnonzero(live):
                 self._trails[i].append((float(b.state[i, S_X]), float(b.state[i, S_Z])))
-        obs = b.add_noise(b.obs.copy(), np.flatnonzero(live), self._rngs)
+        obs = b.obs.copy()
+        if b.noisy:
+            b.add_noise(obs, np.flatnonzero(live), self._rngs)
         if mode == AutoresetMode.NEXT_STEP:
             if reset_now.any():
                 self._reset_rows(reset_now)
                 code[reset_now] = FLYING
                 reward[reset_now] = 0.0
                 terminated[reset_now] = truncated[reset_now] = False
-                obs = b.add_noise(_rows_from(obs, b.obs, reset_now), np.flatnonzero(reset_now), self._rngs)
-            info = b.batch_info(code, self._all, live, ended & (code != FLYING))
+                self._fresh_rows(obs, reset_now)
+            info = b.batch_info(code, self._all, live, ended & (code != FLYING), copy=False)
         elif mode == AutoresetMode.SAME_STEP and ended.any():
             final_info = b.batch_info(code, ended, ended, ended & (code != FLYING))
             final_obs = np.full(self.num_envs, None, dtype=object)
@@ -179,16 +182,21 @@ class GullLandingVectorEnv(VectorEnv):
                 final_obs[i] = obs[i].copy()
             self._reset_rows(ended)
             code[ended] = FLYING
-            obs = b.add_noise(_rows_from(obs, b.obs, ended), np.flatnonzero(ended), self._rngs)
-            info = b.batch_info(code, self._all, ~ended, self._none)
+            self._fresh_rows(obs, ended)
+            info = b.batch_info(code, self._all, ~ended, self._none, copy=False)
             info.update(
                 final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info, _final_info=ended.copy()
             )
         else:
-            info = b.batch_info(code, self._all, self._all, ended & (code != FLYING))
+            info = b.batch_info(code, self._all, self._all, ended & (code != FLYING), copy=False)
         self._autoreset = terminated | truncated
-        self._last_obs = obs
+        self._last_obs = obs  # never handed out: reset(reset_mask) returns it for the other sub-envs
         return obs.copy(), reward, terminated, truncated, info
+
+    def _fresh_rows(self, obs: np.ndarray, rows: np.ndarray) -> None:
+        """Put the just-reset ``rows``' observations (with their sensor noise) into ``obs``."""
+        obs[rows] = self._batch.obs[rows]
+        self._batch.add_noise(obs, np.flatnonzero(rows), self._rngs)
 
     def render(self):
         """A tuple of rgb_array frames, one per sub-env (None without a render_mode)."""

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .checks import refuse_overwrite
 
@@ -68,9 +68,26 @@ class Flight:
             arr = arr.copy()
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
-        object.__setattr__(self, "_alpha_spline", CubicSpline(self.t, self.alpha))
-        object.__setattr__(self, "_x_spline", CubicSpline(self.t, self.x))
-        object.__setattr__(self, "_z_spline", CubicSpline(self.t, self.z))
+
+    # the splines are built on first use: importing scipy.interpolate costs ~0.3 s, and the
+    # envs need only the frames (start, buoy) of the reference flight
+    @cached_property
+    def _alpha_spline(self):
+        from scipy.interpolate import CubicSpline
+
+        return CubicSpline(self.t, self.alpha)
+
+    @cached_property
+    def _x_spline(self):
+        from scipy.interpolate import CubicSpline
+
+        return CubicSpline(self.t, self.x)
+
+    @cached_property
+    def _z_spline(self):
+        from scipy.interpolate import CubicSpline
+
+        return CubicSpline(self.t, self.z)
 
     @property
     def n_frames(self) -> int:

@@ -1,0 +1,91 @@
+"""Benchmark behind scripts/bench_cold_start.py: first-call times in a copy with no compiled cache.
+
+Each figure runs in a fresh process on a fresh copy of the package (``git archive`` of a
+revision, so no ``__pycache__`` and no numba cache), with ``HOME`` pointed into the copy
+so that no user-wide cache is found either: what a user sees right after ``git clone``.
+The second run of the same command in the same copy gives the warm figure.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+__all__ = ["cold_start", "SNIPPETS"]
+
+_TIMED = "import time; t0 = time.perf_counter()\n{body}\nprint(time.perf_counter() - t0)\n"
+SNIPPETS = {
+    "import_to_first_env_step_s": (
+        "import numpy as np, gymnasium as gym, gull_env\n"
+        "env = gym.make('GullLanding-v0'); env.reset(seed=0); env.step(np.array([0.4], np.float32))"
+    ),
+    "import_to_first_vector_step_1024_s": (
+        "import numpy as np, gymnasium as gym, gull_env\n"
+        "v = gym.make_vec('GullLanding-v0', num_envs=1024, vectorization_mode='vector_entry_point')\n"
+        "v.reset(seed=0); v.step(np.full((1024, 1), 0.4, np.float32))"
+    ),
+}
+
+
+def _copy(rev: str, repo: Path, dest: Path) -> Path:
+    archive = subprocess.run(
+        ["git", "-C", str(repo), "archive", rev, "gull_env", "agents"], check=True, capture_output=True
+    ).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    return dest
+
+
+def _run(root: Path, argv: list[str]) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(PYTHONPATH=str(root), HOME=str(root))
+    return subprocess.run(argv, cwd=root, env=env, check=True, capture_output=True, text=True)
+
+
+def _snippet_s(root: Path, body: str) -> float:
+    out = _run(root, [sys.executable, "-c", _TIMED.format(body=body)]).stdout
+    return float(out.strip().splitlines()[-1])
+
+
+def _reproduce_s(root: Path) -> float:
+    t0 = time.perf_counter()
+    _run(
+        root,
+        [
+            sys.executable,
+            "-m",
+            "gull_env.cli",
+            "reproduce",
+            "--out",
+            str(root / "out"),
+            "--force",
+            "--no-progress",
+        ],
+    )
+    return time.perf_counter() - t0
+
+
+def cold_start(rev: str = "HEAD", repo: str | Path = ".", repeats: int = 3) -> dict:
+    """Median over ``repeats`` fresh copies of each cold figure, and the warm rerun in the same copy."""
+    repo = Path(repo).resolve()
+    runs: dict = {}
+    figures = {
+        **{k: (lambda root, b=body: _snippet_s(root, b)) for k, body in SNIPPETS.items()},
+        "first_gull_reproduce_s": _reproduce_s,
+    }
+    for _ in range(repeats):
+        for name, fn in figures.items():
+            with tempfile.TemporaryDirectory() as d:
+                root = _copy(rev, repo, Path(d))
+                runs.setdefault(name, []).append(fn(root))
+                runs.setdefault(f"{name[:-2]}_warm_s", []).append(fn(root))
+    return {
+        "rev": rev,
+        "repeats": repeats,
+        "median": {k: statistics.median(v) for k, v in runs.items()},
+        "runs": runs,
+    }

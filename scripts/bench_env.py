@@ -1,20 +1,28 @@
 """GullLanding-v0 speed against Pendulum-v1 / CartPole-v1 (same run), and sub-step accuracy.
 
-Usage: python scripts/bench_env.py [--repeats 5] [--json out.json]
+Usage: python scripts/bench_env.py [--repeats 5] [--busy] [--json out.json [--force]]
 """
 
 import argparse
+import contextlib
 import json
+from pathlib import Path
 
 from benchlib import bench_env
+from benchlib_load import busy_cores
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=5)
 p.add_argument("--single-steps", type=int, default=20000)
 p.add_argument("--vector-steps", type=int, default=200)
 p.add_argument("--json", default=None)
+p.add_argument("--busy", action="store_true", help="run with every core but one in a busy loop")
+p.add_argument("--force", action="store_true", help="replace an existing --json file")
 a = p.parse_args()
-r = bench_env(repeats=a.repeats, single_steps=a.single_steps, vector_steps=a.vector_steps)
+if a.json and Path(a.json).exists() and not a.force:
+    raise SystemExit(f"error: {a.json}: exists; pass --force to replace it")
+with busy_cores() if a.busy else contextlib.nullcontext():
+    r = bench_env(repeats=a.repeats, single_steps=a.single_steps, vector_steps=a.vector_steps)
 s = r["single"]
 print(
     f"single env, random actions + resets (median of {a.repeats}): GullLanding-v0 {s['gull_sps']:,.0f} "

@@ -1,12 +1,15 @@
 """Full-sweep speed against scipy's solve_ivp, RK4 accuracy and `gull reproduce` wall time.
 
-Usage: python scripts/bench_sweep.py [--repeats 7] [--ivp-every 1] [--json out.json]
+Usage: python scripts/bench_sweep.py [--repeats 7] [--ivp-every 1] [--busy] [--json out.json [--force]]
 """
 
 import argparse
+import contextlib
 import json
+from pathlib import Path
 
 from benchlib import bench_sweep
+from benchlib_load import busy_cores
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=7)
@@ -14,8 +17,13 @@ p.add_argument(
     "--ivp-every", type=int, default=1, help="time solve_ivp on every n-th grid point and scale up"
 )
 p.add_argument("--json", default=None)
+p.add_argument("--busy", action="store_true", help="run with every core but one in a busy loop")
+p.add_argument("--force", action="store_true", help="replace an existing --json file")
 a = p.parse_args()
-r = bench_sweep(repeats=a.repeats, ivp_every=a.ivp_every)
+if a.json and Path(a.json).exists() and not a.force:
+    raise SystemExit(f"error: {a.json}: exists; pass --force to replace it")
+with busy_cores() if a.busy else contextlib.nullcontext():
+    r = bench_sweep(repeats=a.repeats, ivp_every=a.ivp_every)
 print(
     f"full sweep (1681 trajectories x 10000 RK4 steps): median {r['sweep_median_s']:.3f} s over "
     f"{a.repeats} runs"

@@ -33,6 +33,10 @@ __all__ = ["sweep", "SweepResult", "PATTERNS", "nearest_x_cost", "classify", "pa
 
 PATTERNS = ("falling", "up_and_down", "somersault")
 _LANES = 8  # trajectories integrated side by side (SIMD lanes + instruction-level parallelism)
+#: LLVM's fast-math flags for the sweep kernel, without "nnan"/"ninf": NaN and inf keep IEEE
+#: semantics. Reassociation lets LLVM interleave the lanes' RK4 stages (about 25 % faster);
+#: J and the end states move by about 1e-14 relative (tests/test_pins.py allows 1e-12).
+_FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 def paper_grid() -> np.ndarray:
@@ -129,7 +133,7 @@ def classify(vx, vz):
     return 0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=_FAST)
 def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cost, final, blk_lo, blk_hi):
     """Integrate every (cls[b], cds[b]) trajectory and score it.
 

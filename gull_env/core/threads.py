@@ -80,7 +80,8 @@ def run_ranges(fn, n_rows: int, min_rows_per_thread: int = 128) -> None:
     ``fn`` must release the GIL (a ``nogil`` numba kernel on slices). With one thread,
     or fewer than ``2 * min_rows_per_thread`` rows, it is one call in this thread.
     """
-    k = min(num_threads(), n_rows // max(min_rows_per_thread, 1))
+    per = max(min_rows_per_thread, 1)
+    k = 1 if n_rows < 2 * per else min(num_threads(), n_rows // per)  # small batches: no env lookups
     if k <= 1:
         fn(0, n_rows)
         return

@@ -79,14 +79,19 @@ def initial_state(cfg: LandingConfig, rng: np.random.Generator | None, options: 
 
 
 def parse_actions(actions, n: int) -> np.ndarray:
-    """Raw actions as a float64 array (n,), checked as Gymnasium's envs check them.
+    """Raw actions as a float64 array (n,) (a float for one env), checked as Gymnasium's envs check them.
 
     One action per env, as an array of shape (n,) or (n, 1), a number for n = 1, or a
     0-d array. TypeError for something that is not numeric (Gymnasium raises TypeError
     for a wrong action type), ValueError for a wrong size or a non-finite action.
     """
+    if n == 1 and isinstance(actions, np.ndarray) and actions.dtype.kind == "f" and actions.size == 1:
+        a = float(actions.flat[0])  # the single env's hot path
+        if not math.isfinite(a):
+            raise ValueError(f"action must be finite, got {a}")
+        return a
     if isinstance(actions, np.ndarray) and actions.dtype.kind == "f" and actions.size == n:
-        a = actions.astype(np.float64).reshape(n)  # the hot path
+        a = actions.astype(np.float64).reshape(n)  # the vector env's hot path
     else:
         arr = np.asarray(actions) if not isinstance(actions, (str, bytes)) else np.asarray(None)
         if arr.dtype.kind not in "iuf" or (arr.ndim == 0 and n > 1):
@@ -167,7 +172,22 @@ class LandingBatch:
             self.terms = np.empty_like(self.terms)
         if self.cfg.time_varying_wind:
             self.wind[:] = frame_wind(self.cfg, self.state[:, S_T], self.offset, self.turb)
-        run_ranges(self._step_rows, self.n, ROWS_PER_THREAD)
+        if self.n < 2 * ROWS_PER_THREAD:  # one call in this thread: no slicing
+            frame_kernel(
+                self.state,
+                self.buoy,
+                self.action,
+                self.wind,
+                self.params,
+                self.weights,
+                self.outcome,
+                self.touchdown,
+                self.terms,
+                self.reward,
+                self.obs,
+            )
+        else:
+            run_ranges(self._step_rows, self.n, ROWS_PER_THREAD)
 
     def _step_rows(self, lo: int, hi: int) -> None:
         frame_kernel(

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.threads import run_ranges
 from .config import LandingConfig
-from .kernel import frame_kernel, write_obs_rows
+from .kernel import fill_rows, frame_kernel, write_obs_rows
 from .layout import FLYING, OBS_NAMES, OUTCOMES, REWARD_TERMS, S_T, STATE_FIELDS, TD_SUCCESS, TOUCHDOWN_FIELDS
 from .wind import advance_turbulence, frame_wind
 
@@ -153,13 +153,25 @@ class LandingBatch:
             return
         if not self._draws_on_reset and not options:
             if self._nominal is None:
-                self._nominal = initial_state(cfg, None, {"nominal": True})
-            state, buoy, offset, turb = self._nominal
-            self.state[idx], self.buoy[idx], self.offset[idx], self.turb[idx] = state, buoy, offset, turb
-        else:
-            for i in idx:
-                state, buoy, offset, turb = initial_state(cfg, rngs[i], options)
-                self.state[i], self.buoy[i], self.offset[i], self.turb[i] = state, buoy, offset, turb
+                state, buoy, offset, turb = initial_state(cfg, None, {"nominal": True})
+                wind = frame_wind(cfg, np.zeros(1), offset[None], turb[None])[0]
+                self._nominal = (state, buoy, offset, turb, wind)
+            rows = np.asarray(idx, dtype=np.int64)
+            fill_rows(
+                rows,
+                self.state,
+                self.buoy,
+                self.offset,
+                self.turb,
+                self.wind,
+                *self._nominal,
+                self.params,
+                self.obs,
+            )
+            return
+        for i in idx:
+            state, buoy, offset, turb = initial_state(cfg, rngs[i], options)
+            self.state[i], self.buoy[i], self.offset[i], self.turb[i] = state, buoy, offset, turb
         self.wind[idx] = frame_wind(cfg, np.zeros(idx.size), self.offset[idx], self.turb[idx])
         write_obs_rows(self.state, self.buoy, self.params, np.asarray(idx, dtype=np.int64), self.obs)
 
@@ -293,8 +305,10 @@ def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 
 def _with_masks(values: dict, mask: np.ndarray) -> dict:
+    """``values`` with a mask ``_name`` for each; the masks of one dict are one shared array (read them)."""
     out = {}
+    mask = mask.copy()
     for name, v in values.items():
         out[name] = v
-        out["_" + name] = mask.copy()
+        out["_" + name] = mask
     return out

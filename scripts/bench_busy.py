@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from benchlib_busy import bench_busy
+from benchlib_load import check_json_out
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=3, help="runs of each figure per load (median reported)")
@@ -19,8 +20,7 @@ p.add_argument("--only", default=None, help="comma-separated prefixes of the fig
 p.add_argument("--json", default=None, help="write every run and the medians here")
 p.add_argument("--force", action="store_true", help="replace an existing --json file")
 a = p.parse_args()
-if a.json and Path(a.json).exists() and not a.force:
-    raise SystemExit(f"error: {a.json}: exists; pass --force to replace it")
+check_json_out(a.json, a.force)
 r = bench_busy(a.repeats, a.train_steps, a.eval_episodes, only=a.only.split(",") if a.only else None)
 m, q = r["median"], r["ratios"]
 print(f"medians of {a.repeats} runs | idle | busy")

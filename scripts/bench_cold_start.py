@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from benchlib_cold import cold_start
+from benchlib_load import check_json_out
 
 TARGETS = {
     "import_to_first_env_step_s": 1.5,
@@ -21,8 +22,7 @@ p.add_argument("--repeats", type=int, default=3, help="fresh copies per figure (
 p.add_argument("--json", default=None, help="write every run and the medians here")
 p.add_argument("--force", action="store_true", help="replace an existing --json file")
 a = p.parse_args()
-if a.json and Path(a.json).exists() and not a.force:
-    raise SystemExit(f"error: {a.json}: exists; pass --force to replace it")
+check_json_out(a.json, a.force)
 r = cold_start(a.rev, Path(__file__).resolve().parent.parent, a.repeats)
 for name, value in r["median"].items():
     target = TARGETS.get(name)

@@ -6,10 +6,9 @@ Usage: python scripts/bench_sweep.py [--repeats 7] [--ivp-every 1] [--busy] [--j
 import argparse
 import contextlib
 import json
-from pathlib import Path
 
 from benchlib import bench_sweep
-from benchlib_load import busy_cores
+from benchlib_load import busy_cores, check_json_out
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--repeats", type=int, default=7)
@@ -20,8 +19,7 @@ p.add_argument("--json", default=None)
 p.add_argument("--busy", action="store_true", help="run with every core but one in a busy loop")
 p.add_argument("--force", action="store_true", help="replace an existing --json file")
 a = p.parse_args()
-if a.json and Path(a.json).exists() and not a.force:
-    raise SystemExit(f"error: {a.json}: exists; pass --force to replace it")
+check_json_out(a.json, a.force)
 with busy_cores() if a.busy else contextlib.nullcontext():
     r = bench_sweep(repeats=a.repeats, ivp_every=a.ivp_every)
 print(

@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-__all__ = ["busy_cores", "n_cores"]
+__all__ = ["busy_cores", "n_cores", "check_json_out"]
 
 _SPIN = "while True:\n    pass\n"
 
@@ -32,3 +32,14 @@ def busy_cores(n: int | None = None):
             p.kill()
         for p in procs:
             p.wait()
+
+
+def check_json_out(path, force: bool) -> None:
+    """Exit with a one-line error before any measuring if ``--json path`` exists and not ``--force``."""
+    from gull_env.core.checks import refuse_overwrite
+
+    if path:
+        try:
+            refuse_overwrite(path, force)
+        except FileExistsError as exc:
+            raise SystemExit(f"error: {exc}") from None

@@ -35,6 +35,10 @@ def check_number(
     if not math.isfinite(out) or below or (hi is not None and out > hi):
         if lo is None and hi is None:
             raise ValueError(f"{label} must be finite, got {value!r}")
+        if hi is None:
+            raise ValueError(
+                f"{label} must be a number {'>' if lo_open else '>='} {lo:g} (finite), got {value!r}"
+            )
         rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]"
         raise ValueError(f"{label} must be finite and in {rng}, got {value!r}")
     return out

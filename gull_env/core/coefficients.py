@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import check_number
 from .constants import ALPHA_STALL_RAD, PAPER_FIT
 from .jit import njit
 
@@ -77,14 +78,7 @@ def _coefficients_array(model, alpha, cl_max, cd_max, alpha_s, cd0, cl_out, cd_o
 
 
 def _check_number(owner: str, name: str, value, *, positive: bool = False) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}: {name} must be a number, got {value!r}") from None
-    if not math.isfinite(out) or out < 0 or (positive and out == 0):
-        need = "> 0" if positive else ">= 0"
-        raise ValueError(f"{owner}: {name} must be finite and {need}, got {value!r}")
-    return out
+    return check_number(name, value, lo=0.0, lo_open=positive, owner=owner)
 
 
 class _Coefficients:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .checks import check_number
 from .constants import TABLE1_G_MPS2, TABLE1_MASS_KG, TABLE1_RHO_KGPM3, TABLE1_V0_MPS, TABLE1_WING_AREA_M2
 
 __all__ = ["GullParams", "TABLE1_V0_MPS"]
@@ -25,13 +26,7 @@ class GullParams:
 
     def __post_init__(self) -> None:
         for name in ("wing_area_m2", "mass_kg", "rho_kgpm3", "g_mps2"):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"GullParams.{name} must be a number, got {value!r}") from None
-            if not value > 0 or value == float("inf"):
-                raise ValueError(f"GullParams.{name} must be finite and > 0, got {value!r}")
+            value = check_number(name, getattr(self, name), lo=0.0, lo_open=True, owner="GullParams")
             object.__setattr__(self, name, value)
 
     @property

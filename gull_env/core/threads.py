@@ -20,6 +20,8 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
+from .checks import check_positive_int
+
 __all__ = ["num_threads", "set_num_threads", "run_ranges", "ENV_VARS"]
 
 #: environment variables read for the thread count, first set wins
@@ -58,9 +60,7 @@ def num_threads() -> int:
 def set_num_threads(n: int | None) -> None:
     """Use ``n`` threads from now on (None: back to the environment variables and the core count)."""
     global _override
-    if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
-        raise ValueError(f"set_num_threads: n must be a positive integer or None, got {n!r}")
-    _override = n
+    _override = None if n is None else check_positive_int("set_num_threads: n", n)
 
 
 def _executor(n: int) -> ThreadPoolExecutor:

@@ -12,11 +12,9 @@ refused if it exists, unless ``--force``.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..core.checks import refuse_overwrite
+from ..core.checks import check_number, refuse_overwrite
 from .smoothing import MAX_GAP_FRAMES
 
 __all__ = ["add_track_parser", "parse_points"]
@@ -39,9 +37,7 @@ def parse_points(text: str) -> tuple[int, int, int]:
 
 
 def _positive(name: str, value: float) -> float:
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a number > 0, got {value!r}")
-    return float(value)
+    return check_number(name, value, lo=0.0, lo_open=True)
 
 
 def _load_tracks(args):

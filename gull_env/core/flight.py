@@ -69,25 +69,13 @@ class Flight:
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
 
-    # the splines are built on first use: importing scipy.interpolate costs ~0.3 s, and the
-    # envs need only the frames (start, buoy) of the reference flight
     @cached_property
-    def _alpha_spline(self):
+    def _splines(self) -> dict:
+        """Interpolating cubic splines (not-a-knot) of alpha, x' and z, built on first use:
+        importing scipy.interpolate costs ~0.3 s, and the envs need only the frames."""
         from scipy.interpolate import CubicSpline
 
-        return CubicSpline(self.t, self.alpha)
-
-    @cached_property
-    def _x_spline(self):
-        from scipy.interpolate import CubicSpline
-
-        return CubicSpline(self.t, self.x)
-
-    @cached_property
-    def _z_spline(self):
-        from scipy.interpolate import CubicSpline
-
-        return CubicSpline(self.t, self.z)
+        return {name: CubicSpline(self.t, getattr(self, name)) for name in ("alpha", "x", "z")}
 
     @property
     def n_frames(self) -> int:
@@ -109,13 +97,13 @@ class Flight:
         [t[0], t[-1]] the end values are held.
         """
         tt = np.clip(np.asarray(t, dtype=np.float64), self.t[0], self.t[-1])
-        out = self._alpha_spline(tt)
+        out = self._splines["alpha"](tt)
         return float(out) if np.ndim(out) == 0 else out
 
     @property
     def v0(self) -> tuple[float, float]:
         """Initial velocity (v_x', v_z) [m/s]: spline derivative at the first frame."""
-        return float(self._x_spline(self.t[0], 1)), float(self._z_spline(self.t[0], 1))
+        return float(self._splines["x"](self.t[0], 1)), float(self._splines["z"](self.t[0], 1))
 
     @property
     def landing_point(self) -> tuple[float, float]:

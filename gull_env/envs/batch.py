@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.threads import run_ranges
 from .config import LandingConfig
-from .kernel import fill_rows, frame_kernel, write_obs_rows
+from .kernel import frame_kernel, write_obs_rows
 from .layout import FLYING, OBS_NAMES, OUTCOMES, REWARD_TERMS, S_T, STATE_FIELDS, TD_SUCCESS, TOUCHDOWN_FIELDS
 from .wind import advance_turbulence, frame_wind
 
@@ -156,18 +156,8 @@ class LandingBatch:
                 state, buoy, offset, turb = initial_state(cfg, None, {"nominal": True})
                 wind = frame_wind(cfg, np.zeros(1), offset[None], turb[None])[0]
                 self._nominal = (state, buoy, offset, turb, wind)
-            rows = np.asarray(idx, dtype=np.int64)
-            fill_rows(
-                rows,
-                self.state,
-                self.buoy,
-                self.offset,
-                self.turb,
-                self.wind,
-                *self._nominal,
-                self.params,
-                self.obs,
-            )
+            self.state[idx], self.buoy[idx], self.offset[idx], self.turb[idx], self.wind[idx] = self._nominal
+            write_obs_rows(self.state, self.buoy, self.params, np.asarray(idx, dtype=np.int64), self.obs)
             return
         for i in idx:
             state, buoy, offset, turb = initial_state(cfg, rngs[i], options)

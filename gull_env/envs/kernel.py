@@ -54,7 +54,7 @@ from .layout import (
     TIME_LIMIT,
 )
 
-__all__ = ["KernelParams", "frame_kernel", "write_obs", "write_obs_rows", "fill_rows"]
+__all__ = ["KernelParams", "frame_kernel", "write_obs", "write_obs_rows"]
 
 
 class KernelParams(NamedTuple):
@@ -259,19 +259,6 @@ def _frame_kernel(state, buoy, action, wind, p, weights, outcome, touchdown, ter
         for m in range(terms.shape[1]):
             r += terms[i, m]
         reward[i] = r
-        write_obs(state, buoy, p, i, obs)
-
-
-@njit(cache=True, nogil=True)
-def fill_rows(rows, state, buoy, offset, turb, wind, state0, buoy0, offset0, turb0, wind0, p, obs):
-    """Give every row in ``rows`` the same start (state0, buoy0, wind offset0, turbulence turb0,
-    frame wind wind0) and its observation: the vector env's reset when nothing is drawn."""
-    for i in rows:
-        state[i, :] = state0
-        buoy[i, :] = buoy0
-        offset[i, :] = offset0
-        turb[i, :] = turb0
-        wind[i, :] = wind0
         write_obs(state, buoy, p, i, obs)
 
 

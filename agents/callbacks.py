@@ -49,7 +49,7 @@ def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario
                 "file": self.path.name,
                 "every": self.every,
                 "episodes": self.episodes,
-                "scenario": self.scenario,
+                "scenario": getattr(self.scenario, "name", self.scenario),
                 "eval_time_s": self.eval_time_s,
             }
 

@@ -38,37 +38,65 @@ def _config(runs):
     return next((run.get("config") for run in runs.values()), None)
 
 
-def alpha_figure(path, runs, names, flight=None):
-    """alpha(t) of each policy's nominal episode over the seagull's trace (``flight``; default v0's)."""
+def _nominal_names(runs, names):
+    return [n for n in names if (n, "nominal") in runs]
+
+
+def alpha_figure(path, runs, names, flight=None, oracle=None):
+    """alpha(t) of each policy's nominal episode, one panel per policy (small multiples, shared axes),
+    each over the seagull's trace (``flight``; default v0's), pi/8 and, when given, ``oracle``
+    = (t [s], alpha [rad], success) of the nominal Oracle (foresight, best found)."""
     flight = _reference_flight(flight)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(
-        flight.t,
-        flight.alpha,
-        color="deeppink",
-        lw=4,
-        alpha=0.25,
-        label="seagull's alpha trace (reconstruction)",
+    shown = _nominal_names(runs, names) or [None]
+    cols = min(3, len(shown))
+    rows = -(-len(shown) // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 2.8 * rows + 0.6), sharex=True, sharey=True, squeeze=False
     )
-    for name in names:
-        if (name, "nominal") not in runs:
-            continue
-        tr = np.array(runs[(name, "nominal")]["traces"][0])
-        ax.step(
-            tr[:, 0],
-            tr[:, 1],
-            where="post",
-            color=_c(name),
-            lw=1.5,
-            label=f"{name}: {runs[(name, 'nominal')]['outcome'][0]}",
+    for ax, name in zip(axes.flat, shown, strict=False):
+        ax.plot(
+            flight.t,
+            flight.alpha,
+            color="deeppink",
+            lw=4,
+            alpha=0.25,
+            label="seagull's trace (reconstruction)",
         )
-    ax.axhline(ALPHA_STALL_RAD, color="k", ls="--", lw=0.8, label="pi/8 (stall)")
-    ax.axvline(0.73, color="k", ls=":", lw=0.8, label="0.73 s")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("alpha [rad]")
-    ax.set_title(f"Angle of attack of every policy, nominal scenario\n{NOTE}", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
-    ax.grid(alpha=0.3)
+        if oracle is not None:
+            t, a, ok = oracle
+            ax.step(
+                t,
+                a,
+                where="post",
+                color="k",
+                lw=1.0,
+                ls=":",
+                label=f"Oracle (foresight, best found): commands ({'success' if ok else 'none found'})",
+            )
+        if name is not None:
+            run = runs[(name, "nominal")]
+            tr = np.array(run["traces"][0])
+            ax.step(
+                tr[:, 0],
+                tr[:, 1],
+                where="post",
+                color=_c(name) or "tab:purple",
+                lw=1.6,
+                label=f"{name} (flown alpha): {run['outcome'][0]}",
+            )
+            ax.set_title(name, fontsize=9)
+        ax.axhline(ALPHA_STALL_RAD, color="k", ls="--", lw=0.8, label="pi/8 (stall)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, loc="upper left")
+    for k, ax in enumerate(axes.flat):
+        if k >= len(shown):
+            ax.set_visible(False)
+        elif k + cols >= len(shown):  # the lowest panel of its column
+            ax.xaxis.set_tick_params(labelbottom=True)
+            ax.set_xlabel("t [s]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("alpha [rad]")
+    fig.suptitle(f"Angle of attack, nominal episode: one panel per policy\n{NOTE}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -99,9 +127,33 @@ def trajectory_figure(path, runs, names, flight=None):
     if radius is not None:  # GullLanding-v1: the buoy's body and the perch zone on its top
         xb, zb = cfg.buoy_m
         ax.add_patch(
-            plt.Rectangle((xb - radius, cfg.water_z_m), 2 * radius, zb - cfg.water_z_m, color="0.35")
+            plt.Rectangle(
+                (xb - radius, cfg.water_z_m),
+                2 * radius,
+                zb - cfg.water_z_m,
+                color="0.35",
+                label=f"buoy body (radius {radius:g} m)",
+            )
         )
-        ax.plot([xb - cfg.perch_radius_m, xb + cfg.perch_radius_m], [zb, zb], color="tab:green", lw=3)
+        ax.plot(
+            [xb - cfg.perch_radius_m, xb + cfg.perch_radius_m],
+            [zb, zb],
+            color="tab:green",
+            lw=3,
+            label=f"perch zone (within {cfg.perch_radius_m:g} m of the centre)",
+        )
+    elif cfg is not None:  # GullLanding-v0: a point target; success within the capture radius
+        xb, zb = cfg.buoy_m
+        ax.add_patch(
+            plt.Circle(
+                (xb, zb),
+                cfg.capture_radius_m,
+                fill=False,
+                color="tab:green",
+                lw=1.5,
+                label=f"capture radius {cfg.capture_radius_m:g} m (v0: no buoy body)",
+            )
+        )
     ax.plot(xb, zb, "kv", ms=9, label="buoy top")
     ax.axhline(0.0, color="tab:blue", lw=2, alpha=0.5)
     ax.set_xlabel("x' [m]")
@@ -115,44 +167,102 @@ def trajectory_figure(path, runs, names, flight=None):
     plt.close(fig)
 
 
+#: colours and markers of the outcomes (the env's names); any other outcome gets the last ones
+OUTCOME_STYLE = {
+    "perched": ("tab:green", "o"),
+    "landed": ("tab:green", "o"),
+    "struck": ("tab:red", "x"),
+    "ditched": ("tab:blue", "v"),
+    "overshot": ("tab:orange", ">"),
+    "out_of_bounds": ("tab:purple", "s"),
+    "somersault": ("tab:brown", "*"),
+    "time_limit": ("tab:gray", "+"),
+    "diverged": ("k", "d"),
+}
+#: the miss axis is symlog: linear within this [m] (0 is shown), logarithmic beyond
+MISS_LINTHRESH_M = 0.01
+
+
+def _outcome_order(name):
+    """Outcomes in the order of :data:`OUTCOME_STYLE` (others after them, by name)."""
+    order = list(OUTCOME_STYLE)
+    return (order.index(name), "") if name in order else (len(order), name)
+
+
+def _outcome_style(name):
+    return OUTCOME_STYLE.get(name, ("tab:olive", "P"))
+
+
 def distribution_figure(path, runs, names, scenarios):
-    """Histograms of the miss distance and the speed at the end, per scenario (but nominal)."""
-    scen = [s for s in scenarios if s != "nominal"] or list(scenarios)
+    """Every episode's miss distance (symlog axis) and end speed, one dot per episode, per policy and
+    scenario, coloured and shaped by its outcome; no binning, nothing left out."""
+    scen = list(scenarios)
     cfg = _config(runs)
     if getattr(cfg, "perch_radius_m", None) is not None:
         radius, what = cfg.perch_radius_m, "perch radius"
     else:
         radius, what = getattr(cfg, "capture_radius_m", 0.2), "capture radius"
-    fig, axes = plt.subplots(len(scen), 2, figsize=(10, 3.2 * len(scen)), squeeze=False)
+    safe = getattr(cfg, "safe_speed_mps", None)
+    shown = [n for n in names if any((n, s) in runs for s in scen)]
+    fig, axes = plt.subplots(
+        len(scen), 2, figsize=(12.5, 0.45 * max(len(shown), 2) * len(scen) + 1.4 * len(scen)), squeeze=False
+    )
+    rng = np.random.default_rng(0)  # the vertical jitter only
     for r, s in enumerate(scen):
-        for name in names:
+        seen: dict = {}
+        present = [str(o) for n in shown if (n, s) in runs for o in runs[(n, s)]["outcome"]]
+        lanes = {o: j for j, o in enumerate(sorted(set(present), key=_outcome_order))}
+        width = 0.8 / max(len(lanes), 1)  # each outcome its own lane in the policy's band
+        for y, name in enumerate(shown):
             if (name, s) not in runs:
                 continue
             run = runs[(name, s)]
-            axes[r, 0].hist(
-                run["miss_distance_m"],
-                bins=np.linspace(0, 1.5, 31),
-                histtype="step",
-                lw=1.5,
-                color=_c(name),
-                label=name,
-            )
-            axes[r, 1].hist(
-                run["speed_mps"],
-                bins=np.linspace(2, 8, 31),
-                histtype="step",
-                lw=1.5,
-                color=_c(name),
-                label=name,
-            )
-        axes[r, 0].axvline(radius, color="k", ls=":", lw=0.8)
-        axes[r, 0].set_xlabel(f"miss distance at the end of the episode [m] ({what} {radius:g} m dotted)")
-        axes[r, 1].set_xlabel("speed at touchdown / episode end [m/s]")
+            outcome = np.asarray(run["outcome"]).astype(str)
+            lane = np.array([lanes[o] for o in outcome], dtype=float)
+            ys = y - 0.4 + width * (lane + 0.5) + rng.uniform(-0.35, 0.35, outcome.size) * width
+            for c, values in enumerate((run["miss_distance_m"], run["speed_mps"])):
+                values = np.asarray(values)
+                for o in dict.fromkeys(outcome):
+                    colour, marker = _outcome_style(o)
+                    sel = outcome == o
+                    axes[r, c].scatter(values[sel], ys[sel], s=7, c=colour, marker=marker, alpha=0.5, lw=0.6)
+                    seen[o] = seen.get(o, 0) + (int(sel.sum()) if c == 0 else 0)
+        seen = dict(sorted(seen.items(), key=lambda kv: lanes[kv[0]]))
         for c in range(2):
-            axes[r, c].set_ylabel(f"episodes ({s})")
-            axes[r, c].legend(fontsize=7)
-            axes[r, c].grid(alpha=0.3)
-    fig.suptitle(f"Distributions over the evaluation episodes\n{NOTE}", fontsize=9)
+            ax = axes[r, c]
+            ax.set_yticks(range(len(shown)), shown)
+            ax.set_ylim(len(shown) - 0.4, -0.6)  # the first policy on top
+            ax.margins(x=0.04)
+            ax.grid(alpha=0.3)
+            ax.set_ylabel(s)
+        axes[r, 0].set_xscale("symlog", linthresh=MISS_LINTHRESH_M, linscale=0.5)
+        axes[r, 0].axvline(radius, color="k", ls=":", lw=0.8)
+        axes[r, 0].set_xlim(left=0.0)
+        axes[r, 0].set_xlabel(f"miss distance at the end [m] ({what} {radius:g} m dotted)", fontsize=8)
+        if safe is not None:
+            axes[r, 1].axvline(safe, color="k", ls=":", lw=0.8)
+        axes[r, 1].set_xlabel(
+            "speed at the end [m/s]" + (f" (safe speed {safe:g} m/s dotted)" if safe else ""), fontsize=8
+        )
+        handles = [
+            plt.Line2D(
+                [], [], ls="", marker=_outcome_style(o)[1], color=_outcome_style(o)[0], label=f"{o} ({k})"
+            )
+            for o, k in seen.items()
+        ]
+        axes[r, 1].legend(
+            handles=handles,
+            fontsize=7,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            title="outcome (episodes)",
+            title_fontsize=7,
+        )
+    fig.suptitle(
+        "Every evaluation episode, one dot each, one lane per outcome (vertical jitter only); "
+        f"miss axis symlog (linear below {MISS_LINTHRESH_M} m, logarithmic above)\n{NOTE}",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

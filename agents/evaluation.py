@@ -1,4 +1,13 @@
-"""`gull evaluate`: landing accuracy of every policy in every scenario, and the figures."""
+"""`gull evaluate`: landing accuracy of every policy in every scenario, with intervals, per-episode
+records, the regret against the Oracle (foresight, best found) and the spread over training seeds.
+
+The protocol (docs/agents.md, "Evaluation protocol"): up to :data:`MAX_EPISODES` episodes per
+scenario, all of a policy's episodes in one batched vector env; success rates with Wilson
+intervals, medians with seeded percentile bootstrap intervals (:mod:`agents.stats`); every episode
+written to ``episodes/POLICY.SCENARIO.json`` with the commands it flew (``gull oracle
+--warm-start-from`` reads it); ``--oracle DIR`` (:mod:`agents.oracle_compare`); and for
+``ALGO_ENVID_seedK.zip`` models, each seed and the IQM across seeds.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +18,24 @@ from pathlib import Path
 import numpy as np
 
 from gull_env import ENV_ID
-from gull_env.core.checks import check_positive_int
 from gull_env.core.outputs import check_dir_target, dumps_json, staged_dir
-from gull_env.envs.layout import OBS_ALPHA, OBS_DX, OBS_DZ
 
+from . import eval_report
 from .agent_env import vector_env_class
+from .episodes import (
+    REWARD_KWARGS,
+    V0_OUTCOME_RATES,
+    check_episodes,
+    reported_outcomes,
+    run_episodes,
+    summarise,
+)
 from .eval_report import FLARE_ALPHA_RAD, FULL_FLARE_ALPHA_RAD, markdown_table
+from .eval_seeds import agent_model_files, evaluate_seeds, seed_models
+from .oracle_compare import compare_with_oracle, nominal_program, oracle_row, oracles_for, search_warning
 from .policies import HAND_POLICIES, make_policy, reference_flight_for
-from .scenarios import resolve_scenario, select_scenarios
+from .scenarios import select_scenarios
+from .stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED
 from .torch_threads import torch_threads
 
 __all__ = [
@@ -24,9 +43,15 @@ __all__ = [
     "run_episodes",
     "POLICY_NAMES",
     "METRICS",
+    "MAX_EPISODES",
     "flare_onset_s",
     "default_policies",
     "reported_outcomes",
+    "agent_model_files",
+    "summarise",
+    "check_episodes",
+    "REWARD_KWARGS",
+    "V0_OUTCOME_RATES",
 ]
 
 POLICY_NAMES = ("seagull", "ppo", "sac", "glide", "flare")
@@ -40,12 +65,9 @@ METRICS = (
     "speed_median_mps",
     "n_episodes",
 )
-#: GullLanding-v0's outcome rates and table columns, frozen with its evaluation table
-#: (tests/test_pins.py); other versions report every outcome of their configuration's ``outcomes``
-V0_OUTCOME_RATES = ("landed", "ditched", "overshot", "out_of_bounds", "time_limit")
+#: GullLanding-v0's table columns, frozen with its evaluation table (tests/test_pins.py); its outcome
+#: rates are :data:`agents.episodes.V0_OUTCOME_RATES`
 V0_TABLE_OUTCOMES = ("landed", "ditched", "overshot")
-#: LandingConfig fields that change the reward but not the flight (episodes stay the same)
-REWARD_KWARGS = ("reward_weights", "touchdown_speed_ref_mps", "safe_speed_mps", "stall_speed_mps")
 OUTPUT_FILES = (
     "evaluation.json",
     "evaluation.md",
@@ -53,33 +75,40 @@ OUTPUT_FILES = (
     "trajectories.png",
     "distributions.png",
     "strategies.json",
+    "episodes/*.json",  # one per policy and scenario: episodes/POLICY.SCENARIO.json
 )
+#: the most episodes per scenario that ``gull evaluate`` runs (each policy's in one vector env)
+MAX_EPISODES = 1000
+#: the episodes per run whose (t, alpha, x, z) traces are kept: the figures draw the first 5
+TRACED_EPISODES = 5
 
 
-def check_episodes(episodes) -> int:
-    """``episodes`` as an int >= 1; ValueError naming --episodes."""
-    return check_positive_int("--episodes", episodes)
-
-
-def _trace_point(obs, xb: float, zb: float) -> tuple[float, float, float]:
-    """(alpha [rad], x' [m], z [m]) of one raw observation, with the buoy top at (xb, zb)."""
-    return float(obs[OBS_ALPHA]), float(obs[OBS_DX] + xb), float(obs[OBS_DZ] + zb)
-
-
-def reported_outcomes(cfg) -> tuple[str, ...]:
-    """The outcomes whose rates evaluation reports for an env configured by ``cfg``."""
-    return V0_OUTCOME_RATES if cfg.version == 0 else tuple(o for o in cfg.outcomes if o != "flying")
+def check_evaluation_size(episodes, scenarios) -> None:
+    """At most :data:`MAX_EPISODES` per scenario: ``--episodes``, or each scenario's own number."""
+    if episodes is not None:
+        check_episodes(episodes)
+        if episodes > MAX_EPISODES:
+            raise ValueError(
+                f"--episodes {episodes}: gull evaluate runs at most {MAX_EPISODES} episodes per scenario"
+            )
+        return
+    for sc in scenarios:
+        if sc.episodes > MAX_EPISODES:
+            raise ValueError(
+                f"{sc.file}: episodes {sc.episodes}: gull evaluate runs at most {MAX_EPISODES} per "
+                f"scenario; give --episodes {MAX_EPISODES} or fewer"
+            )
 
 
 def default_policies(env_id: str = ENV_ID) -> tuple[str, ...]:
     """The policies ``gull evaluate`` runs by default: the hand-written ones, and every agent
-    with a committed model for ``env_id`` (GullLanding-v0: all of :data:`POLICY_NAMES`)."""
-    from .loading import default_model_path
-
-    return tuple(n for n in POLICY_NAMES if n in HAND_POLICIES or default_model_path(n, env_id).exists())
+    with a committed model for ``env_id`` (ALGO_ENVID.zip or ALGO_ENVID_seedK.zip in agents/models;
+    GullLanding-v0: all of :data:`POLICY_NAMES`)."""
+    return tuple(n for n in POLICY_NAMES if n in HAND_POLICIES or agent_model_files(n, env_id)[0].exists())
 
 
 def resolve_policies(names, model_dir=None, *, allow_code: bool = False, env_id: str = ENV_ID) -> dict:
+    """{name: policy}: hand-written ones by name, agents from ``model_dir`` (:func:`agent_model_files`)."""
     from .hyperparams import ALGOS
     from .loading import load_agent
 
@@ -88,110 +117,11 @@ def resolve_policies(names, model_dir=None, *, allow_code: bool = False, env_id:
         if name in HAND_POLICIES:
             out[name] = make_policy(name, env_id=env_id)
         elif name in ALGOS:
-            path = None if model_dir is None else Path(model_dir) / f"{name}_{env_id}.zip"
+            path = agent_model_files(name, env_id, model_dir)[0]
             out[name] = load_agent(name, path, allow_code=allow_code, env_id=env_id)
         else:
             raise ValueError(f"unknown policy {name!r}; known: {', '.join(POLICY_NAMES)}")
     return out
-
-
-def run_episodes(
-    policy,
-    scenario,
-    n_episodes: int | None = None,
-    seed: int | None = None,
-    record: bool = True,
-    *,
-    reward_kwargs: dict | None = None,
-    gamma: float = 1.0,
-    env_id: str | None = None,
-) -> dict:
-    """Run a scenario's first ``n_episodes`` episodes in parallel in the batched env (episode k: seed + k).
-
-    ``scenario``: a :class:`~agents.scenarios.Scenario`, or the name of a built-in one of
-    ``env_id`` (default GullLanding-v0); ``n_episodes`` and ``seed`` default to the scenario's.
-    ``reward_kwargs``: env keywords that change only the reward (:data:`REWARD_KWARGS`) on top
-    of the scenario's, so the episodes stay those of ``gull evaluate``. The run's
-    ``return`` / ``discounted_return`` (per frame ``gamma``) / ``reward_terms`` are per episode;
-    ``config`` is the env's configuration and ``outcome_names`` the outcomes it reports.
-    """
-    from gull_env.envs.layout import OUTCOMES
-
-    sc = resolve_scenario(scenario, env_id)
-    n_episodes = sc.episodes if n_episodes is None else check_episodes(n_episodes)
-    kwargs = sc.kwargs()
-    extra = set(reward_kwargs or {}) - set(REWARD_KWARGS)
-    if extra:
-        raise ValueError(
-            f"reward_kwargs: {sorted(extra)} would change the episodes, not only the reward; "
-            f"allowed: {', '.join(REWARD_KWARGS)}"
-        )
-    kwargs.update(reward_kwargs or {})
-    seed = sc.seed if seed is None else seed
-    venv = vector_env_class(sc.env_id)(num_envs=n_episodes, **kwargs)
-    obs, _ = venv.reset(seed=seed, options=sc.options())
-    n = n_episodes
-    live = np.ones(n, bool)
-    outcome = np.empty(n, dtype=object)
-    td = {k: np.full(n, np.nan) for k in ("miss_distance_m", "speed_mps", "time_s")}
-    success = np.zeros(n, bool)
-    xb, zb = venv.config.buoy_m
-    traces = [[(0.0, *_trace_point(obs[i], xb, zb))] for i in range(n)] if record else None
-    state, start = None, np.ones(n, bool)
-    ret, ret_disc, discount, terms = np.zeros(n), np.zeros(n), 1.0, {}
-    for _ in range(venv.config.max_frames + 1):
-        act, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(n, bool)
-        act = np.asarray(act, dtype=np.float32).reshape(n, 1)
-        act[~live] = 0.0
-        obs, reward, term, trunc, info = venv.step(act)
-        ret += np.where(live, reward, 0.0)
-        ret_disc += np.where(live, discount * reward, 0.0)
-        discount *= gamma
-        for k, v in info["reward_terms"].items():
-            terms[k] = terms.get(k, 0.0) + np.where(live, v, 0.0)
-        ended = live & (term | trunc)
-        if record:
-            for i in np.flatnonzero(live):
-                traces[i].append((float(info["t_s"][i]), *_trace_point(obs[i], xb, zb)))
-        for i in np.flatnonzero(ended):
-            outcome[i] = info["outcome"][i]
-            for k in td:
-                td[k][i] = info["touchdown"][k][i]
-            success[i] = info["touchdown"]["success"][i]
-        live &= ~ended
-        if not live.any():
-            break
-    assert set(outcome) <= set(OUTCOMES)
-    return {
-        "outcome": outcome,
-        "success": success,
-        **td,
-        "traces": traces,
-        "return": ret,
-        "discounted_return": ret_disc,
-        "reward_terms": terms,
-        "config": venv.config,
-        "outcome_names": reported_outcomes(venv.config),
-    }
-
-
-def summarise(run: dict) -> dict:
-    """The metrics of a run: success and the rate of each reported outcome (``run["outcome_names"]``,
-    GullLanding-v0's without it), then the miss distance and speed at the end."""
-    n = len(run["outcome"])
-    rates = {
-        f"{name}_rate": float(np.mean(run["outcome"] == name))
-        for name in run.get("outcome_names", V0_OUTCOME_RATES)
-    }
-    return {
-        "success_rate": float(np.mean(run["success"])),
-        **rates,
-        "miss_median_m": float(np.median(run["miss_distance_m"])),
-        "miss_p95_m": float(np.percentile(run["miss_distance_m"], 95)),
-        "speed_median_mps": float(np.median(run["speed_mps"])),
-        "n_episodes": n,
-    }
 
 
 def flare_onset_s(trace, level_rad: float = FLARE_ALPHA_RAD) -> float | None:
@@ -228,17 +158,27 @@ def evaluate(
     env_id: str | None = None,
     scenario_files=(),
     model_dir=None,
+    oracle_dir=None,
     force: bool = False,
     progress: bool = True,
     figures: bool = True,
     allow_code: bool = False,
+    bootstrap_seed: int = BOOTSTRAP_SEED,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
 ) -> dict:
     """Evaluate ``policies`` in ``scenarios`` of ``env_id``; write the results and figures into ``out_dir``.
 
     ``scenarios``: built-in names of ``env_id`` or :class:`~agents.scenarios.Scenario` objects;
     ``scenario_files``: YAML scenario files (:func:`agents.scenarios.select_scenarios` picks the
     env id and the defaults: every built-in scenario unless files are given). ``policies`` None:
-    :func:`default_policies`. ``episodes`` None: each scenario's own number.
+    :func:`default_policies`. ``episodes`` None: each scenario's own number; at most
+    :data:`MAX_EPISODES` either way.
+
+    ``oracle_dir``: a directory of oracle.json files (:mod:`agents.oracle_compare`): an oracle
+    row per scenario it covers and each policy's per-episode regret. ``model_dir`` (default
+    agents/models) with ``ALGO_ENVID_seedK.zip`` files of two or more seeds: each seed is
+    evaluated too, and the IQM across seeds reported. Bootstraps use ``bootstrap_seed`` and
+    ``n_resamples`` (recorded).
 
     The outputs are staged beside ``out_dir`` and renamed into place at the end
     (:mod:`gull_env.core.outputs`): an existing ``out_dir`` is refused before any work
@@ -248,64 +188,141 @@ def evaluate(
     if episodes is not None:
         check_episodes(episodes)
     env_id, chosen = select_scenarios(scenarios, scenario_files, env_id)
+    check_evaluation_size(episodes, chosen)
     out = Path(out_dir)
     where = f"--out {out}"
     check_dir_target(out, force, where=where, names=OUTPUT_FILES)  # before loading any model
+    oracles, notes = ({}, [])
+    if oracle_dir is not None:
+        oracles, notes = oracles_for(oracle_dir, env_id, chosen)
     names = default_policies(env_id) if policies is None else policies
     resolved = resolve_policies(names, model_dir, allow_code=allow_code, env_id=env_id)
+    models = seed_models(resolved, model_dir, env_id, allow_code)
+    mains = {name: agent_model_files(name, env_id, model_dir)[0] for name in models}
+    setup = {"oracles": oracles, "seed_models": models, "mains": mains, "notes": list(notes), "out": out}
+    boot = {"seed": bootstrap_seed, "n_resamples": n_resamples}
     t0 = time.perf_counter()
     with staged_dir(out, force=force, where=where, names=OUTPUT_FILES) as tmp:
-        results, strategies = _evaluate_into(tmp, resolved, chosen, episodes, progress, figures)
+        done = _evaluate_into(tmp, resolved, chosen, episodes, progress, figures, setup, boot)
     return {
         "env_id": env_id,
         "scenarios": {sc.name: sc.record() for sc in chosen},
-        "results": results,
-        "strategies": strategies,
+        **done,
         "wall_time_s": time.perf_counter() - t0,
     }
 
 
-def _evaluate_into(out: Path, resolved: dict, scenarios, episodes, progress: bool, figures: bool):
-    """Run every policy in every scenario; write the results and figures into ``out`` (staging)."""
+def _run(pol, sc, episodes, record):
+    try:
+        return run_episodes(pol, sc, episodes, record=record)
+    except ValueError as exc:
+        raise ValueError(f"scenario {sc.name} of {sc.env_id} ({sc.file}): {exc}") from None
+
+
+def _evaluate_into(out: Path, resolved: dict, scenarios, episodes, progress, figures, setup, boot) -> dict:
+    """Run every policy in every scenario; write the results, episodes and figures into ``out`` (staging)."""
     from tqdm.auto import tqdm
 
-    results: dict = {}
-    runs: dict = {}
-    bar = tqdm(total=len(resolved) * len(scenarios), desc="gull evaluate", unit="run", disable=not progress)
+    oracles = setup["oracles"]
+    warnings_ = list(setup["notes"])
+    results, intervals, runs = {}, {}, {}
+    n_runs = (len(resolved) + sum(len(m) for m in setup["seed_models"].values())) * len(scenarios)
+    bar = tqdm(total=n_runs, desc="gull evaluate", unit="run", disable=not progress)
     uses_torch = any(name not in HAND_POLICIES for name in resolved)
+    (out / "episodes").mkdir()
+    env_id = scenarios[0].env_id
     with torch_threads() if uses_torch else contextlib.nullcontext():
         for name, pol in resolved.items():
-            results[name] = {}
+            results[name], intervals[name] = {}, {}
             for sc in scenarios:
-                try:
-                    run = run_episodes(pol, sc, episodes)
-                except ValueError as exc:
-                    raise ValueError(f"scenario {sc.name} of {sc.env_id} ({sc.file}): {exc}") from None
+                run = _run(pol, sc, episodes, TRACED_EPISODES)
                 runs[(name, sc.name)] = run
                 results[name][sc.name] = summarise(run)
+                intervals[name][sc.name] = _protocol_metrics(out, name, sc, run, setup, boot, warnings_)
                 bar.update()
+        seeds = _seeds(setup, runs, scenarios, episodes, boot, bar)
     bar.close()
+    first = next(iter(resolved), None)
+    oracle_rows = {
+        s: oracle_row(rec, len(runs[(first, s)]["seeds"]), runs[(first, s)]["seeds"], **boot)
+        for s, rec in oracles.items()
+        if first is not None
+    }
     strategies = {
         name: strategy(runs[(name, "nominal")]["traces"][0]) for name in resolved if (name, "nominal") in runs
     }
-    env_id = scenarios[0].env_id
-    record = {"env_id": env_id, "scenarios": {sc.name: sc.record() for sc in scenarios}, **results}
+    merged = {
+        name: {s: {**results[name][s], **intervals[name][s]} for s in results[name]} for name in results
+    }
+    record = {"env_id": env_id, "scenarios": {sc.name: sc.record() for sc in scenarios}, **merged}
+    extra = {"oracle": oracle_rows, "seeds": seeds, "warnings": warnings_}
+    record.update({k: v for k, v in extra.items() if v})  # only when there is something to report
     (out / "evaluation.json").write_text(dumps_json(record, source="evaluation.json"), encoding="utf-8")
     (out / "strategies.json").write_text(dumps_json(strategies, source="strategies.json"), encoding="utf-8")
     table = markdown_table(
         results, strategies, env_id=env_id, outcomes=table_outcomes(env_id), scenarios=scenarios
     )
+    table += eval_report.protocol_sections(merged, boot, oracle=oracle_rows, seeds=seeds, warnings=warnings_)
     (out / "evaluation.md").write_text(table, encoding="utf-8")
     if figures:
-        from . import eval_figures
+        _figures(out, runs, list(resolved), scenarios, oracles.get("nominal"))
+    return {"results": results, "intervals": intervals, "strategies": strategies, **extra}
 
-        names, flight = list(resolved), reference_flight_for(env_id)
-        eval_figures.alpha_figure(out / "alpha_traces.png", runs, names, flight)
-        eval_figures.trajectory_figure(out / "trajectories.png", runs, names, flight)
-        eval_figures.distribution_figure(
-            out / "distributions.png", runs, names, [sc.name for sc in scenarios]
-        )
-    return results, strategies
+
+def _protocol_metrics(out: Path, name: str, sc, run: dict, setup: dict, boot: dict, warnings_: list) -> dict:
+    """The run's intervals and, with an oracle, its regret; writes episodes/NAME.SCENARIO.json."""
+    metrics = eval_report.interval_metrics(run, **boot)
+    rows = eval_report.episode_rows(run)
+    rec = setup["oracles"].get(sc.name)
+    if rec is not None:
+        vs, regret = compare_with_oracle(rec, rows, **boot)
+        metrics["vs_oracle"] = vs
+        eval_report.add_regret(rows, regret)
+        if vs["policy_success_oracle_none"]:
+            warnings_.append(search_warning(setup["out"], name, sc.name, vs))
+    text = eval_report.episodes_json(sc.env_id, name, sc.name, run, rows)
+    (out / "episodes" / f"{name}.{sc.name}.json").write_text(text, encoding="utf-8")
+    run["alpha_programs"] = run["alpha_programs"][:TRACED_EPISODES]  # the figures need no more
+    return metrics
+
+
+def _seeds(setup: dict, runs: dict, scenarios, episodes, boot: dict, bar) -> dict:
+    """evaluation.json's ``seeds`` (:func:`agents.eval_seeds.evaluate_seeds`)."""
+    oracles = setup["oracles"]
+
+    def metrics(run):
+        bar.update()
+        return summarise(run)
+
+    def compare(name, run):
+        if name not in oracles:
+            return None
+        return compare_with_oracle(oracles[name], eval_report.episode_rows(run, programs=False), **boot)[0]
+
+    return evaluate_seeds(
+        setup["seed_models"],
+        setup["mains"],
+        scenarios,
+        boot,
+        run=lambda pol, sc: _run(pol, sc, episodes, False),
+        metrics=metrics,
+        compare=compare,
+        done=runs,
+    )
+
+
+def _figures(out: Path, runs: dict, names: list, scenarios, nominal_oracle) -> None:
+    from . import eval_figures
+
+    env_id = scenarios[0].env_id
+    flight = reference_flight_for(env_id)
+    if not runs:
+        return
+    dt = next(iter(runs.values()))["config"].frame_dt_s
+    oracle = nominal_program(nominal_oracle, dt)
+    eval_figures.alpha_figure(out / "alpha_traces.png", runs, names, flight, oracle=oracle)
+    eval_figures.trajectory_figure(out / "trajectories.png", runs, names, flight)
+    eval_figures.distribution_figure(out / "distributions.png", runs, names, [sc.name for sc in scenarios])
 
 
 def table_outcomes(env_id: str) -> tuple[str, ...]:

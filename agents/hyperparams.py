@@ -65,8 +65,11 @@ def hyperparams_path(algo: str) -> Path:
     return _HERE / "hyperparams" / f"{check_algo(algo)}.yml"
 
 
-def load_hyperparams(algo: str, conf_file: str | Path | None = None, *, allow_code: bool = False) -> dict:
-    """The ``GullLanding-v0`` entry of an rl-zoo3 hyperparameter file (default: the committed one).
+def load_hyperparams(
+    algo: str, conf_file: str | Path | None = None, *, allow_code: bool = False, env_id: str = ENV_ID
+) -> dict:
+    """The ``env_id`` entry (default GullLanding-v0) of an rl-zoo3 hyperparameter file (default: the
+    committed one).
 
     Its keys are checked (:func:`check_hyperparams`) and it must name a ``policy``.
     """
@@ -79,11 +82,12 @@ def load_hyperparams(algo: str, conf_file: str | Path | None = None, *, allow_co
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ValueError(f"{path}: not valid YAML ({exc})") from None
-    if not isinstance(data, dict) or ENV_ID not in data:
-        raise ValueError(f"{path}: no entry for {ENV_ID}")
-    if not isinstance(data[ENV_ID], dict):
-        raise ValueError(f"{path}: the {ENV_ID} entry must be a mapping of hyperparameters")
-    hp = dict(data[ENV_ID])
+    if not isinstance(data, dict) or env_id not in data:
+        found = ", ".join(str(k) for k in data) if isinstance(data, dict) else "none"
+        raise ValueError(f"{path}: no entry for {env_id} (entries: {found})")
+    if not isinstance(data[env_id], dict):
+        raise ValueError(f"{path}: the {env_id} entry must be a mapping of hyperparameters")
+    hp = dict(data[env_id])
     check_hyperparams(hp, algo, str(path), allow_code=allow_code)
     check_policy(hp, algo, str(path))
     return hp

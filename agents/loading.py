@@ -165,7 +165,7 @@ def model_config(path: Path, algo: str, *, allow_code: bool = False, env_id: str
         source = str(hyperparams_path(algo))
         return {
             "env_id": env_id,
-            "hyperparams": load_hyperparams(algo),
+            "hyperparams": load_hyperparams(algo, env_id=env_id),
             "env_kwargs": {},
             "wrappers": DEFAULT_WRAPPERS,
             "source": source,

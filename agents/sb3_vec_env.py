@@ -45,12 +45,18 @@ def _wrapper_stack(env):
 
 
 class BatchedAgentVecEnv(VecEnv):
-    """``n_envs`` GullLanding-v0 episodes as an SB3 VecEnv; the wrappers applied as batch transforms."""
+    """``n_envs`` GullLanding episodes (``env_id``, default v0) as an SB3 VecEnv; the wrappers applied
+    as batch transforms."""
 
-    def __init__(self, n_envs: int, env_kwargs: dict | None = None, wrappers=None):
-        from gull_env.envs.landing_vector_env import GullLandingVectorEnv
+    def __init__(
+        self, n_envs: int, env_kwargs: dict | None = None, wrappers=None, *, env_id: str | None = None
+    ):
+        from gull_env import ENV_ID
 
-        from .agent_env import DEFAULT_WRAPPERS, make_agent_env
+        from .agent_env import DEFAULT_WRAPPERS, make_agent_env, vector_env_class
+
+        env_id = ENV_ID if env_id is None else env_id
+        vector_cls = vector_env_class(env_id)
 
         wrappers = DEFAULT_WRAPPERS if wrappers is None else wrappers
         if not batchable(wrappers):
@@ -60,23 +66,26 @@ class BatchedAgentVecEnv(VecEnv):
         flags = chain_flags(wrappers)
         self._accel, self._scaled = flags["acceleration"], flags["scaled"]
         env_kwargs = dict(env_kwargs or {})
-        probe = make_agent_env(env_kwargs, wrappers=wrappers)  # the spaces, exactly as the wrappers make them
+        # the spaces, exactly as the wrappers make them
+        probe = make_agent_env(env_kwargs, wrappers=wrappers, env_id=env_id)
         # RescaleAction's own affine map (gymnasium computes it in extended precision)
         self._rescale_func = next(
             (w.func for w in _wrapper_stack(probe) if type(w).__name__ == "RescaleAction"), None
         )
-        self.venv = GullLandingVectorEnv(num_envs=n_envs, **env_kwargs)
+        self.venv = vector_cls(num_envs=n_envs, **env_kwargs)
+        self.env_id = env_id
+        self._names = tuple(self.venv.config.obs_names)
         super().__init__(n_envs, probe.observation_space, probe.action_space)
         probe.close()
         self._actions = np.zeros((n_envs, 1))
-        self._prev = np.zeros((n_envs, 6), np.float32)
+        self._prev = np.zeros((n_envs, len(self._names)), np.float32)
         self._ep_return = np.zeros(n_envs)
         self._ep_length = np.zeros(n_envs, np.int64)
         self._t0 = time.time()
 
     # -- transforms ---------------------------------------------------------
     def _features(self, obs, prev):
-        return agent_features(obs, prev, acceleration=self._accel, scaled=self._scaled)
+        return agent_features(obs, prev, acceleration=self._accel, scaled=self._scaled, names=self._names)
 
     def _alpha(self, actions):
         a = np.asarray(actions).reshape(self.num_envs, 1)

@@ -1,4 +1,4 @@
-"""`gull train`: an SB3 agent (PPO or SAC) trained from scratch on GullLanding-v0."""
+"""`gull train`: an SB3 agent (PPO or SAC) trained from scratch on GullLanding-v0 or -v1."""
 
 from __future__ import annotations
 
@@ -11,12 +11,12 @@ import numpy as np
 from gull_env.core.checks import check_positive_int
 from gull_env.core.outputs import check_file_targets, dumps_json, staged_files
 
-from .agent_env import DEFAULT_WRAPPERS, make_agent_env, wrapper_chain
+from .agent_env import DEFAULT_WRAPPERS, make_agent_env, vector_env_class, wrapper_chain
 from .hyperparams import ENV_ID, algo_kwargs, check_algo, load_hyperparams
 from .loading import agent_policy
 from .torch_threads import torch_threads
 
-__all__ = ["train"]
+__all__ = ["train", "train_seeds", "seed_path"]
 
 
 def train(
@@ -36,8 +36,11 @@ def train(
     eval_scenario: str = "randomized",
     num_threads: int | None = None,
     allow_code: bool = False,
+    env_id: str = ENV_ID,
 ) -> Path:
-    """Train ``algo`` from scratch; save ``out`` (.zip) and ``out`` with .json (exact config).
+    """Train ``algo`` from scratch on ``env_id``; save ``out`` (.zip) and ``out`` with .json (exact config).
+
+    The hyperparameters are the ``env_id`` entry of ``conf_file`` (default agents/hyperparams/ALGO.yml).
 
     ``eval_every``: every that many timesteps, evaluate the current model deterministically
     on the first ``eval_episodes`` episodes of ``eval_scenario`` and append a row to
@@ -57,17 +60,15 @@ def train(
     ``allow_code``: let the hyperparameter file name any ``env_wrapper`` class and a ``callback``
     (rl-zoo3's behaviour; this imports and runs code named in the file).
     """
-    check_algo(algo)
-    if num_threads is not None:
-        check_positive_int("--num-threads", num_threads)
-    hp = load_hyperparams(algo, conf_file, allow_code=allow_code)
+    _check_args(algo, num_threads, env_id)
+    hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
     if n_timesteps < 1:
         raise ValueError(f"--timesteps must be >= 1, got {timesteps}")
-    out, meta, curve_path = _output_paths(algo, out, eval_every)
+    out, meta, curve_path = _output_paths(algo, out, eval_every, env_id)
     if eval_every is not None:
-        _check_curve_args(eval_every, eval_episodes, eval_scenario)
+        _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id)
     targets = ((curve_path,) if curve_path else ()) + (out, meta)  # the JSON, the record, goes last
     check_file_targets(targets, force)
     wrappers = hp.get("env_wrapper", DEFAULT_WRAPPERS)
@@ -90,12 +91,21 @@ def train(
             progress=progress,
             curve_args=(eval_every, eval_episodes, eval_scenario),
             allow_code=allow_code,
+            env_id=env_id,
         )
         config["hyperparams_file"] = f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file)
         if config["learning_curve"] is not None:
             config["learning_curve"]["file"] = curve_path.name
         staged_meta.write_text(dumps_json(config, source=str(meta)), encoding="utf-8")
     return out
+
+
+def _check_args(algo: str, num_threads, env_id: str) -> None:
+    """The arguments checked before any file is read: the algorithm, the thread count, the env id."""
+    check_algo(algo)
+    if num_threads is not None:
+        check_positive_int("--num-threads", num_threads)
+    vector_env_class(env_id)  # a registered GullLanding env id
 
 
 def _train_into(
@@ -115,19 +125,20 @@ def _train_into(
     progress,
     curve_args,
     allow_code=False,
+    env_id=ENV_ID,
 ) -> dict:
     """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record."""
-    venv = _make_vec_env(vec_env, int(hp.get("n_envs", 1)), env_kwargs, wrappers, seed, allow_code)
+    venv = _make_vec_env(vec_env, int(hp.get("n_envs", 1)), env_kwargs, wrappers, seed, allow_code, env_id)
     model = _make_model(algo, hp, venv, seed, verbose, tensorboard)
     curve = None
     if curve_path is not None:
-        curve = _curve_callback(algo, env_kwargs, wrappers, curve_path, *curve_args)
+        curve = _curve_callback(algo, env_kwargs, wrappers, curve_path, *curve_args, env_id=env_id)
     wall, threads_used = _learn(model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve)
     model.save(zip_path)
     venv.close()
     return {
         "algo": algo,
-        "env_id": ENV_ID,
+        "env_id": env_id,
         "seed": seed,
         "timesteps": n_timesteps,
         "wall_time_s": wall,
@@ -149,13 +160,13 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def _check_curve_args(eval_every, eval_episodes, eval_scenario) -> None:
+def _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id=ENV_ID) -> None:
     """The learning curve's arguments, checked before any training."""
     from .scenarios import scenario_kwargs
 
     for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
         check_positive_int(flag, value)
-    scenario_kwargs(eval_scenario)
+    scenario_kwargs(eval_scenario, env_id)
 
 
 def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard):
@@ -174,30 +185,33 @@ def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard)
     )
 
 
-def _curve_callback(algo, env_kwargs, wrappers, curve_path, eval_every, eval_episodes, eval_scenario):
-    from gull_env.envs.config import LandingConfig
-
+def _curve_callback(
+    algo, env_kwargs, wrappers, curve_path, eval_every, eval_episodes, eval_scenario, *, env_id=ENV_ID
+):
     from .callbacks import LearningCurveCallback
+    from .scenarios import resolve_scenario
 
-    cfg = LandingConfig.from_kwargs(**env_kwargs)
+    cfg = vector_env_class(env_id).config_class.from_kwargs(**env_kwargs)
     return LearningCurveCallback(
         lambda m: agent_policy(m, algo, cfg, wrappers),
         curve_path,
         int(eval_every),
         int(eval_episodes),
-        eval_scenario,
+        resolve_scenario(eval_scenario, env_id),
     )
 
 
-def _output_paths(algo: str, out, eval_every) -> tuple[Path, Path, Path | None]:
+def _output_paths(algo: str, out, eval_every, env_id=ENV_ID) -> tuple[Path, Path, Path | None]:
     """(model .zip, its .json, the learning curve .curve.csv or None)."""
-    out = Path(out) if out is not None else Path("runs") / f"{algo}_{ENV_ID}.zip"
+    out = Path(out) if out is not None else Path("runs") / f"{algo}_{env_id}.zip"
     if out.suffix != ".zip":
         out = out.with_suffix(".zip")
     return out, out.with_suffix(".json"), (out.with_suffix(".curve.csv") if eval_every is not None else None)
 
 
-def _make_vec_env(vec_env: str, n_envs: int, env_kwargs: dict, wrappers, seed: int, allow_code: bool = False):
+def _make_vec_env(
+    vec_env: str, n_envs: int, env_kwargs: dict, wrappers, seed: int, allow_code: bool = False, env_id=ENV_ID
+):
     """The training VecEnv: the batched adapter when the wrappers allow it, else SB3's make_vec_env.
 
     Both give the same episodes with the same seed (tested), so the same model.
@@ -210,11 +224,11 @@ def _make_vec_env(vec_env: str, n_envs: int, env_kwargs: dict, wrappers, seed: i
     if vec_env not in ("auto", "batched", "dummy"):
         raise ValueError(f"vec_env must be 'auto', 'batched' or 'dummy', got {vec_env!r}")
     if vec_env == "batched" or (vec_env == "auto" and batchable(wrappers)):
-        venv = BatchedAgentVecEnv(n_envs, env_kwargs, wrappers)
+        venv = BatchedAgentVecEnv(n_envs, env_kwargs, wrappers, env_id=env_id)
         venv.seed(seed)
         return venv
     return make_vec_env(
-        lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers, allow_code=allow_code)),
+        lambda: Monitor(make_agent_env(env_kwargs, wrappers=wrappers, allow_code=allow_code, env_id=env_id)),
         n_envs=n_envs,
         seed=seed,
     )
@@ -241,3 +255,27 @@ def _versions() -> dict:
         "torch": torch.__version__,
         "python": platform.python_version(),
     }
+
+
+def seed_path(out: str | Path, seed: int) -> Path:
+    """The model path of ``seed`` in a several-seed run: OUT_seedK.zip beside ``out``."""
+    out = Path(out)
+    return out.with_name(f"{out.with_suffix('').name}_seed{int(seed)}.zip")
+
+
+def train_seeds(
+    algo: str, seeds, *, out: str | Path | None = None, env_id: str = ENV_ID, **kwargs
+) -> list[Path]:
+    """Train ``algo`` once per seed of ``seeds`` (:func:`train`'s keywords), each from scratch.
+
+    Seed K goes to OUT_seedK.zip (:func:`seed_path`; ``out`` default runs/ALGO_ENVID.zip), with its
+    own .json. Every target is checked before the first run, so a run is not refused half-way.
+    """
+    seeds = [int(s) for s in seeds]
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds must be distinct integers, got {seeds}")
+    base, _, _ = _output_paths(algo, out, None, env_id)
+    paths = [seed_path(base, s) for s in seeds]
+    force = bool(kwargs.get("force", False))
+    check_file_targets([p.with_suffix(".json") for p in paths] + paths, force)
+    return [train(algo, seed=s, out=p, env_id=env_id, **kwargs) for s, p in zip(seeds, paths, strict=True)]

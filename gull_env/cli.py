@@ -30,11 +30,16 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from agents.training import train
+    import json
 
-    path = train(
+    from agents.training import train, train_seeds
+
+    seeds = _seed_list(args.seeds) if args.seeds is not None else None
+    run = train if seeds is None else (lambda algo, **kw: train_seeds(algo, seeds, **kw))
+    paths = run(
         args.algo,
-        seed=args.seed,
+        **({"seed": args.seed} if seeds is None else {}),
+        env_id=args.env_id,
         timesteps=args.timesteps,
         out=args.out,
         tensorboard=args.tensorboard,
@@ -47,12 +52,22 @@ def _cmd_train(args) -> int:
         num_threads=args.num_threads,
         allow_code=args.allow_code,
     )
-    meta = path.with_suffix(".json")
-    import json
-
-    wall = json.loads(meta.read_text())["wall_time_s"]
-    print(f"saved {path} and {meta} (training wall time {wall:.1f} s)")
+    for path in [paths] if seeds is None else paths:
+        meta = path.with_suffix(".json")
+        wall = json.loads(meta.read_text())["wall_time_s"]
+        print(f"saved {path} and {meta} (training wall time {wall:.1f} s)")
     return 0
+
+
+def _seed_list(text: str) -> list[int]:
+    """``--seeds 0,1,2`` as integers; ValueError naming --seeds."""
+    try:
+        seeds = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise ValueError(f"--seeds {text!r}: expected comma-separated integers, e.g. 0,1,2,3,4") from None
+    if not seeds:
+        raise ValueError(f"--seeds {text!r}: no seed given")
+    return seeds
 
 
 def _cmd_evaluate(args) -> int:
@@ -69,12 +84,17 @@ def _cmd_evaluate(args) -> int:
         env_id=args.env_id,
         scenario_files=args.scenario_file,
         model_dir=args.model_dir,
+        oracle_dir=args.oracle,
         force=args.force,
         progress=not args.no_progress,
         allow_code=args.allow_code,
     )
     print((Path(args.out) / "evaluation.md").read_text())
-    print(f"wrote {args.out}/evaluation.json, evaluation.md and figures ({res['wall_time_s']:.1f} s)")
+    for text in res["warnings"]:
+        print(f"gull evaluate: warning: {text}", file=sys.stderr)
+    print(
+        f"wrote {args.out}/evaluation.json, evaluation.md, episodes/ and figures ({res['wall_time_s']:.1f} s)"
+    )
     return 0
 
 
@@ -101,10 +121,21 @@ def _add_reproduce(sub) -> None:
 
 
 def _add_train(sub, scenarios) -> None:
-    p = sub.add_parser("train", help="train an SB3 agent (PPO or SAC) on GullLanding-v0")
+    p = sub.add_parser("train", help="train an SB3 agent (PPO or SAC) on GullLanding-v0 or -v1")
     p.add_argument("--algo", required=True, choices=["ppo", "sac"], help="the SB3 algorithm")
     p.add_argument(
+        "--env-id",
+        default="GullLanding-v0",
+        help="the env, whose entry of the hyperparameter file is used (default: %(default)s)",
+    )
+    p.add_argument(
         "--seed", type=int, default=0, help="seed of the model and the envs (default: %(default)s)"
+    )
+    p.add_argument(
+        "--seeds",
+        default=None,
+        metavar="K,K,...",
+        help="train once per seed, from scratch: OUT_seedK.zip (+ .json) for each (instead of --seed)",
     )
     p.add_argument(
         "--timesteps",
@@ -116,7 +147,7 @@ def _add_train(sub, scenarios) -> None:
         "--out",
         default=None,
         help="model path (.zip; a .json of the exact configuration goes "
-        "beside it); default runs/ALGO_GullLanding-v0.zip",
+        "beside it); default runs/ALGO_ENVID.zip",
     )
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="log to TensorBoard in DIR")
     p.add_argument(
@@ -138,8 +169,7 @@ def _add_train(sub, scenarios) -> None:
     p.add_argument(
         "--eval-scenario",
         default="randomized",
-        choices=scenarios,
-        help="scenario of the learning curve: %(choices)s (default: %(default)s)",
+        help="built-in scenario of the env id for the learning curve (default: %(default)s)",
     )
     p.add_argument(
         "--num-threads",
@@ -192,13 +222,27 @@ def _add_evaluate(sub, scenarios) -> None:  # noqa: ARG001  (the built-in names 
         "--episodes",
         type=int,
         default=None,
-        help="episodes per scenario (default: each scenario's own; the built-in ones have 100)",
+        help="episodes per scenario, at most 1000, all in one batched env per policy (default: each "
+        "scenario's own; the built-in ones have 100)",
     )
-    p.add_argument("--out", default="results/evaluate", help="output directory (default: %(default)s)")
+    p.add_argument(
+        "--out",
+        default="results/evaluate",
+        help="output directory: evaluation.json/.md, figures, episodes/POLICY.SCENARIO.json "
+        "(default: %(default)s)",
+    )
     p.add_argument(
         "--model-dir",
         default=None,
-        help="directory with ppo_/sac_ENV_ID.zip (default: the committed agents/models)",
+        help="directory with ppo_/sac_ENV_ID.zip and/or ppo_/sac_ENV_ID_seedK.zip (two or more seeds: "
+        "each seed and their IQM are reported) (default: the committed agents/models)",
+    )
+    p.add_argument(
+        "--oracle",
+        default=None,
+        metavar="DIR",
+        help="a directory of gull oracle outputs (DIR/**/oracle.json, one per scenario, matched by "
+        "their scenario and env_id): an oracle row and per-episode regret (docs/agents.md)",
     )
     _add_allow_code(p, "a model's .json")
     p.add_argument("--force", action="store_true", help="replace existing output files")

@@ -144,7 +144,8 @@ def evaluation_table() -> str:
             progress=False,
             figures=False,
         )
-        return (Path(d) / "evaluation.md").read_text()
+        # the table and strategies as recorded; the protocol's sections (intervals, ...) follow them
+        return (Path(d) / "evaluation.md").read_text().split("\n## ", 1)[0]
 
 
 def compute() -> dict:

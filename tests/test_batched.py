@@ -63,3 +63,28 @@ def test_batchable_knows_its_limits():
     assert not batchable(["gymnasium.wrappers.ClipAction"])
     with pytest.raises(ValueError, match="reproduces only"):
         BatchedAgentVecEnv(2, {}, ["gymnasium.wrappers.ClipAction"])
+
+
+@pytest.mark.parametrize("wrappers", [None, ["agents.wrappers.ScaledObservation"]])
+def test_batched_vec_env_gives_the_dummy_vec_env_episodes_on_v1(wrappers):
+    """GullLanding-v1 (eight observations, scene wind and gusts): the batched adapter, bit for bit."""
+    from agents.scenarios import scenario_kwargs
+
+    kw = scenario_kwargs("windy", "GullLanding-v1")
+    a = BatchedAgentVecEnv(3, kw, wrappers, env_id="GullLanding-v1")
+    b = make_vec_env(lambda: make_agent_env(kw, wrappers=wrappers, env_id="GullLanding-v1"), n_envs=3)
+    assert a.observation_space == b.observation_space and a.observation_space.shape == (8,)
+    a.seed(11)
+    b.seed(11)
+    assert np.array_equal(a.reset(), b.reset())
+    rng, ended = np.random.default_rng(1), 0
+    for _ in range(300):
+        act = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
+        a.step_async(act)
+        b.step_async(act)
+        (oa, ra, da, ia), (ob, rb, db, ib) = a.step_wait(), b.step_wait()
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb) and np.array_equal(da, db)
+        for i in np.flatnonzero(da):
+            ended += 1
+            assert np.array_equal(ia[i]["terminal_observation"], ib[i]["terminal_observation"])
+    assert ended >= 10

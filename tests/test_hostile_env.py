@@ -214,9 +214,11 @@ def test_defaults_scenarios_and_hyperparameter_files_stay_valid():
     LandingConfig()
     for kwargs in SCENARIOS.values():
         LandingConfig.from_kwargs(**kwargs)
+    from agents.agent_env import vector_env_class
+
     for path in sorted((Path(__file__).parents[1] / "agents" / "hyperparams").glob("*.yml")):
-        for entry in yaml.safe_load(path.read_text()).values():
-            LandingConfig.from_kwargs(**entry.get("env_kwargs", {}))
+        for env_id, entry in yaml.safe_load(path.read_text()).items():  # each env id's own config
+            vector_env_class(env_id).config_class.from_kwargs(**entry.get("env_kwargs", {}))
     # the values scripts and tests use at the top of the ranges
     LandingConfig.from_kwargs(safe_speed_mps=100.0, water_z_m=-50.0, z_max_m=60.0, x_back_m=60.0)
 

@@ -193,21 +193,12 @@ def test_learning_curve_arguments_are_checked_before_training(tmp_path, capsys):
             == 2
         )
         assert match in capsys.readouterr().err
-    with pytest.raises(SystemExit) as refused:  # the CLI lists the scenarios as choices
-        main(
-            [
-                "train",
-                "--algo",
-                "ppo",
-                "--out",
-                str(tmp_path / "c.zip"),
-                "--eval-every",
-                "64",
-                "--eval-scenario",
-                "storm",
-            ]
-        )
-    assert refused.value.code == 2 and "invalid choice: 'storm'" in capsys.readouterr().err
+    # the CLI checks the name against the env id's built-in scenarios, before training
+    argv = ["train", "--algo", "ppo", "--out", str(tmp_path / "c.zip"), "--eval-every", "64"]
+    assert main([*argv, "--eval-scenario", "storm"]) == 2
+    assert "unknown scenario 'storm' of GullLanding-v0" in capsys.readouterr().err
+    assert main([*argv, "--eval-scenario", "gusty"]) == 2  # a v1 scenario, not v0's
+    assert "built-in: nominal, randomized, windy" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown scenario 'storm'"):  # and the API names it
         train(
             "ppo",
@@ -235,3 +226,49 @@ def test_sac_thread_benchmark_measures_each_count_and_restores_the_default():
         sac_update_ms((1,), gradient_steps=0)
     with pytest.raises(ValueError, match="thread_counts must be positive integers"):
         sac_update_ms((0,))
+
+
+def _tiny_v1_conf(tmp_path):
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(
+        "GullLanding-v1:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        "  env_kwargs:\n    wind_random_mps: 1.0\n    turbulence: scene\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+    )
+    return conf
+
+
+def test_train_on_v1_records_its_env_id_and_the_model_sees_eight_observations(tmp_path):
+    from agents.loading import load_agent
+    from agents.training import train
+
+    conf = _tiny_v1_conf(tmp_path)
+    path = train(
+        "ppo", env_id="GullLanding-v1", conf_file=conf, timesteps=256, out=tmp_path / "m.zip", progress=False
+    )
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["env_id"] == "GullLanding-v1" and meta["env_kwargs"]["turbulence"] == "scene"
+    agent = load_agent("ppo", path)
+    assert agent.model.observation_space.shape == (8,)
+    with pytest.raises(ValueError, match="no entry for GullLanding-v0"):  # the file has only v1's
+        train("ppo", conf_file=conf, timesteps=64, out=tmp_path / "v0.zip", progress=False)
+    with pytest.raises(ValueError, match="GullLanding-v9"):
+        train("ppo", env_id="GullLanding-v9", timesteps=64, out=tmp_path / "v9.zip", progress=False)
+
+
+def test_several_seeds_train_one_model_each_and_refuse_before_the_first_run(tmp_path, capsys):
+    from agents.training import seed_path
+
+    conf = _tiny_v1_conf(tmp_path)
+    out = tmp_path / "ppo_GullLanding-v1.zip"
+    args = ["train", "--algo", "ppo", "--env-id", "GullLanding-v1", "--conf-file", str(conf)]
+    args += ["--timesteps", "128", "--out", str(out), "--no-progress"]
+    assert main([*args, "--seeds", "0,3"]) == 0
+    paths = [seed_path(out, s) for s in (0, 3)]
+    assert [p.name for p in paths] == ["ppo_GullLanding-v1_seed0.zip", "ppo_GullLanding-v1_seed3.zip"]
+    metas = [json.loads(p.with_suffix(".json").read_text()) for p in paths]
+    assert [m["seed"] for m in metas] == [0, 3] and metas[0]["model_sha256"] != metas[1]["model_sha256"]
+    # seed 5 is new, seed 3 exists: nothing is trained, and the error names the existing file
+    assert main([*args, "--seeds", "5,3"]) == 2
+    assert "seed3" in capsys.readouterr().err and not seed_path(out, 5).exists()
+    assert main([*args, "--seeds", "1,x"]) == 2 and "--seeds" in capsys.readouterr().err

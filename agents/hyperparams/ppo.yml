@@ -35,3 +35,41 @@ GullLanding-v0:
   learning_rate: !!float 3e-4
   clip_range: 0.2
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+GullLanding-v1:
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
+    - agents.wrappers.ScaledObservation
+  # v1 observes the airflow (airspeed, air path angle), so with the ground velocity a memoryless
+  # policy knows the wind of the last frame: no acceleration, frame stack or recurrence.
+  # the training distribution (chosen before any v1 evaluation; see docs/agents.md): wider than the
+  # built-in windy scenario in every range, so that randomized, windy and a held-out file lie inside
+  # or near it: start +-12 % speed, +-0.25 m height, +-4 degrees; steady wind up to 2 m/s either way,
+  # scene turbulence, a gust or lull of up to 0.7 m/s starting 0-1.2 s in, lasting 0.2-1 s
+  env_kwargs:
+    init_speed_frac: 0.12
+    init_height_m: 0.25
+    init_path_angle_rad: 0.06981317007977318  # 4 degrees
+    wind_random_mps: 2.0
+    turbulence: scene
+    gust_range_mps: [-0.7, 0.7]
+    gust_start_range_s: [0.0, 1.2]
+    gust_length_range_s: [0.2, 1.0]
+    touchdown_speed_ref_mps: 4.5
+    reward_weights:
+      accuracy: 20.0
+      touchdown_speed: 10.0
+      success: 50.0
+  n_envs: 8
+  n_timesteps: !!float 2.5e6
+  policy: MlpPolicy
+  n_steps: 512
+  batch_size: 512
+  gae_lambda: 0.95
+  gamma: 0.99
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

@@ -38,3 +38,37 @@ GullLanding-v0:
   train_freq: 1
   gradient_steps: 1
   policy_kwargs: "dict(net_arch=[64, 64])"
+GullLanding-v1:
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
+    - agents.wrappers.ScaledObservation
+  # the training distribution of ppo.yml's GullLanding-v1 entry (see there and docs/agents.md), with
+  # v0 SAC's reward (accuracy 30, speed 25 counted from 4.5 m/s, success 20)
+  env_kwargs:
+    init_speed_frac: 0.12
+    init_height_m: 0.25
+    init_path_angle_rad: 0.06981317007977318  # 4 degrees
+    wind_random_mps: 2.0
+    turbulence: scene
+    gust_range_mps: [-0.7, 0.7]
+    gust_start_range_s: [0.0, 1.2]
+    gust_length_range_s: [0.2, 1.0]
+    touchdown_speed_ref_mps: 4.5
+    reward_weights:
+      accuracy: 20.0
+      touchdown_speed: 10.0
+      success: 50.0
+  n_envs: 4
+  n_timesteps: !!float 3e5
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.99
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: "dict(net_arch=[64, 64])"

@@ -110,7 +110,9 @@ def check_dir_target(
 
     ``names`` are the file-name patterns (fnmatch) that the command writes; with ``force``
     a directory holding anything else is refused too, since replacing it would delete
-    files that the command did not write.
+    files that the command did not write. A pattern ``SUB/PATTERN`` names the files of a
+    subdirectory ``SUB`` (``episodes/*.json``): ``SUB`` is ours if every entry in it is a file
+    matching ``PATTERN``.
     """
     out = Path(out)
     if not out.exists():
@@ -124,12 +126,27 @@ def check_dir_target(
         shown = ", ".join(entries[:5]) + (", ..." if len(entries) > 5 else "")
         raise FileExistsError(f"{where}: holds earlier output ({shown}); pass {hint} to replace it")
     if names is not None:
-        foreign = [e for e in entries if not any(fnmatch.fnmatchcase(e, pat) for pat in names)]
+        foreign = [f for e in entries for f in _foreign(out, e, names)]
         if foreign:
             raise FileExistsError(
                 f"{where}: holds files this command does not write ({', '.join(foreign[:5])}); "
                 f"{hint} would delete them: choose a new directory, or move them"
             )
+
+
+def _foreign(out: Path, entry: str, names: Sequence[str]) -> list[str]:
+    """The files under ``out/entry`` that no pattern of ``names`` covers (see :func:`check_dir_target`)."""
+    if any(fnmatch.fnmatchcase(entry, pat) for pat in names if "/" not in pat):
+        return []
+    inner = [pat.split("/", 1)[1] for pat in names if pat.split("/", 1)[0] == entry and "/" in pat]
+    sub = out / entry
+    if not inner or sub.is_symlink() or not sub.is_dir():
+        return [entry]
+    return [
+        f"{entry}/{p.name}"
+        for p in sorted(sub.iterdir())
+        if p.is_symlink() or not p.is_file() or not any(fnmatch.fnmatchcase(p.name, pat) for pat in inner)
+    ]
 
 
 def check_file_targets(paths: Iterable[str | Path], force: bool, *, hint: str = "--force") -> None:

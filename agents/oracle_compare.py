@@ -1,0 +1,325 @@
+"""`gull evaluate --oracle DIR`: oracle.json files checked against the evaluated scenarios, and the
+per-episode regret of every policy against the Oracle (foresight, best found).
+
+``DIR`` holds oracle.json files written by ``gull oracle`` (``DIR/oracle.json`` and any
+``DIR/**/oracle.json``, e.g. ``DIR/randomized/oracle.json``, ``DIR/windy/oracle.json``); each is
+matched to an evaluated scenario by its ``scenario`` field, and its ``env_id`` must be the
+evaluation's. Episodes are matched by seed (a nominal scenario, whose oracle.json has no seeds:
+by position); the oracle may cover fewer or more episodes than the evaluation: the comparison is
+over the common episodes, and their number is stated.
+
+Regret of an episode = policy touchdown speed - oracle touchdown speed, where both succeed. A
+policy that succeeds where the oracle found nothing shows a failure of the oracle's search.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, bootstrap_interval, wilson_interval
+
+__all__ = [
+    "ORACLE_LABEL",
+    "OracleRecord",
+    "find_oracle_files",
+    "load_oracle",
+    "oracles_for",
+    "episode_regret",
+    "compare_with_oracle",
+    "oracle_row",
+    "is_nominal",
+    "search_warning",
+    "nominal_program",
+]
+
+ORACLE_LABEL = "Oracle (foresight, best found)"
+#: oracle.json files larger than this are refused before they are parsed
+MAX_ORACLE_BYTES = 256 * 1024 * 1024
+
+
+@dataclass(frozen=True)
+class OracleRecord:
+    """One checked oracle.json: its file, scenario, objective and episodes (rows by seed)."""
+
+    path: str
+    env_id: str
+    scenario: str
+    objective: str
+    first_seed: int | None
+    episodes: tuple  # of dicts: seed, success, touchdown_speed_mps, ...
+
+    @property
+    def nominal(self) -> bool:
+        return self.first_seed is None
+
+
+def is_nominal(sc) -> bool:
+    """Whether a scenario's episodes are all the nominal start (``reset_options: {nominal: true}``)."""
+    return bool((sc.options() or {}).get("nominal", False))
+
+
+def find_oracle_files(oracle_dir) -> list[Path]:
+    """``DIR/oracle.json`` and every ``DIR/**/oracle.json``, sorted; ValueError naming --oracle."""
+    d = Path(oracle_dir)
+    if not d.is_dir():
+        raise ValueError(
+            f"--oracle {d}: not a directory (give the directory that holds the oracle.json files)"
+        )
+    found = sorted(p for p in d.rglob("oracle.json") if p.is_file())
+    if not found:
+        raise ValueError(
+            f"--oracle {d}: no oracle.json in it or below it (write one with `gull oracle --out`)"
+        )
+    return found
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def load_oracle(path) -> OracleRecord:
+    """oracle.json at ``path``, checked; ValueError naming the file and the field."""
+    path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_ORACLE_BYTES:
+        raise ValueError(f"{path}: {size} bytes; an oracle.json has at most {MAX_ORACLE_BYTES}")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: an oracle.json is a JSON object (written by gull oracle)")
+    for key in ("env_id", "scenario"):
+        if not isinstance(data.get(key), str):
+            raise ValueError(f"{path}: {key} must be a string, got {data.get(key)!r}")
+    first = data.get("first_seed")
+    if first is not None and (isinstance(first, bool) or not isinstance(first, int)):
+        raise ValueError(f"{path}: first_seed must be an integer or null, got {first!r}")
+    eps = data.get("episodes")
+    if not isinstance(eps, list) or not eps:
+        raise ValueError(f"{path}: episodes must be a non-empty list")
+    seen: set = set()
+    for k, ep in enumerate(eps):
+        where = f"{path}: episodes[{k}]"
+        if not isinstance(ep, dict):
+            raise ValueError(f"{where} must be an object")
+        seed = ep.get("seed")
+        if first is None:
+            if seed is not None:
+                raise ValueError(f"{where}.seed must be null in a nominal oracle.json (first_seed null)")
+        else:
+            if isinstance(seed, bool) or not isinstance(seed, int):
+                raise ValueError(f"{where}.seed must be an integer, got {seed!r}")
+            if seed in seen:
+                raise ValueError(f"{where}.seed {seed} appears twice")
+            seen.add(seed)
+        if not isinstance(ep.get("success"), bool):
+            raise ValueError(f"{where}.success must be true or false, got {ep.get('success')!r}")
+        speed = ep.get("touchdown_speed_mps")
+        if ep["success"] and not _number(speed):
+            raise ValueError(f"{where}.touchdown_speed_mps must be a finite number, got {speed!r}")
+    return OracleRecord(
+        str(path), data["env_id"], data["scenario"], str(data.get("objective", "")), first, tuple(eps)
+    )
+
+
+def oracles_for(oracle_dir, env_id: str, scenarios) -> tuple[dict, list[str]]:
+    """({scenario name: OracleRecord}, notes) for the evaluated ``scenarios`` of ``env_id``.
+
+    Refused (ValueError naming the file): another env id; two files for one scenario; an
+    oracle.json of an evaluated scenario whose seeds are not that scenario's (another first
+    seed, or a nominal oracle against a scenario that draws, or the reverse); no file for any
+    evaluated scenario. A file of a scenario that is not evaluated is left out, with a note.
+    """
+    by_name = {sc.name: sc for sc in scenarios}
+    found: dict = {}
+    notes = []
+    for path in find_oracle_files(oracle_dir):
+        rec = load_oracle(path)
+        if rec.env_id != env_id:
+            raise ValueError(
+                f"{path}: env_id {rec.env_id!r}, but this evaluation is of {env_id!r} "
+                f"(run `gull oracle --env-id {env_id}`)"
+            )
+        if rec.scenario not in by_name:
+            notes.append(f"{path}: scenario {rec.scenario!r} is not evaluated; left out")
+            continue
+        if rec.scenario in found:
+            raise ValueError(
+                f"{path}: a second oracle.json for scenario {rec.scenario!r} (the other: "
+                f"{found[rec.scenario].path}); keep one per scenario under --oracle"
+            )
+        _check_against(rec, by_name[rec.scenario])
+        found[rec.scenario] = rec
+    if not found:
+        raise ValueError(
+            f"--oracle {oracle_dir}: no oracle.json for the evaluated scenarios ({', '.join(by_name)}); "
+            + (" ".join(notes) if notes else "")
+        )
+    if rec_objectives := {r.objective for r in found.values()} - {"min_speed"}:
+        notes.append(
+            f"oracle objective(s) {', '.join(sorted(rec_objectives))}: the speed regret is then against a "
+            "landing that was not the slowest found"
+        )
+    return found, notes
+
+
+def _check_against(rec: OracleRecord, sc) -> None:
+    """ValueError if the oracle's episodes are not the scenario's (``sc``: an agents.scenarios.Scenario)."""
+    what = f"scenario {sc.name!r} ({sc.file})"
+    if is_nominal(sc) != rec.nominal:
+        kind = "a nominal one (first_seed null)" if rec.nominal else f"seeds from {rec.first_seed}"
+        raise ValueError(
+            f"{rec.path}: its episodes are {kind}, but {what} "
+            + ("is the nominal start" if is_nominal(sc) else f"draws its episodes from seed {sc.seed}")
+            + ": not the same episodes"
+        )
+    if not rec.nominal and rec.first_seed != sc.seed:
+        raise ValueError(
+            f"{rec.path}: first_seed {rec.first_seed}, but {what} starts at seed {sc.seed}: not the same "
+            "episodes (run `gull oracle` on this scenario)"
+        )
+
+
+def _matched(rec: OracleRecord, policy_episodes: list) -> list[tuple[dict, dict]]:
+    """(policy episode, oracle episode) pairs: by seed, or by position for a nominal scenario."""
+    if rec.nominal:
+        return list(zip(policy_episodes, rec.episodes, strict=False))
+    by_seed = {ep["seed"]: ep for ep in rec.episodes}
+    return [(ep, by_seed[ep["seed"]]) for ep in policy_episodes if ep["seed"] in by_seed]
+
+
+def episode_regret(rec: OracleRecord, policy_episodes: list) -> list[dict]:
+    """Per common episode: seed, policy_success, oracle_success, speed_regret_mps (both succeed, else None).
+
+    ``policy_episodes``: rows with "seed", "success" and "touchdown_speed_mps" (the evaluation's).
+    """
+    out = []
+    for ep, o in _matched(rec, policy_episodes):
+        both = bool(ep["success"]) and bool(o["success"])
+        out.append(
+            {
+                "seed": ep["seed"],
+                "policy_success": bool(ep["success"]),
+                "oracle_success": bool(o["success"]),
+                "oracle_speed_mps": float(o["touchdown_speed_mps"]) if o["success"] else None,
+                "speed_regret_mps": (
+                    float(ep["touchdown_speed_mps"]) - float(o["touchdown_speed_mps"]) if both else None
+                ),
+            }
+        )
+    return out
+
+
+def _median_ci(values, seed: int, n_resamples: int):
+    if not len(values):
+        return None, None
+    return float(np.median(values)), list(
+        bootstrap_interval(values, "median", seed=seed, n_resamples=n_resamples)
+    )
+
+
+def compare_with_oracle(
+    rec: OracleRecord,
+    policy_episodes: list,
+    *,
+    seed: int = BOOTSTRAP_SEED,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+) -> tuple[dict, list[dict]]:
+    """(summary, per-episode regret) of a policy's episodes against ``rec``.
+
+    The summary (evaluation.json's ``vs_oracle``): ``oracle_file``, ``oracle_objective``,
+    ``n_common`` (episodes both cover), ``n_both_success``, ``speed_regret_median_mps`` and its
+    bootstrap interval ``speed_regret_median_ci95_mps``, ``speed_regret_p95_mps``, the medians of
+    both speeds on those episodes (``policy_speed_median_both_mps``, ``oracle_speed_median_both_mps``),
+    the success rates on the common episodes and ``success_ratio`` = policy / oracle (None when the
+    oracle found none), and ``policy_success_oracle_none`` (count and seeds): a failure of the
+    oracle's search.
+    """
+    rows = episode_regret(rec, policy_episodes)
+    n = len(rows)
+    both = [r for r in rows if r["speed_regret_mps"] is not None]
+    regret = np.array([r["speed_regret_mps"] for r in both])
+    pol_speed = np.array([r["speed_regret_mps"] + r["oracle_speed_mps"] for r in both])
+    ora_speed = np.array([r["oracle_speed_mps"] for r in both])
+    missed = [r["seed"] for r in rows if r["policy_success"] and not r["oracle_success"]]
+    p_rate = float(np.mean([r["policy_success"] for r in rows])) if n else None
+    o_rate = float(np.mean([r["oracle_success"] for r in rows])) if n else None
+    med, ci = _median_ci(regret, seed, n_resamples)
+    summary = {
+        "oracle_file": rec.path,
+        "oracle_objective": rec.objective,
+        "n_common": n,
+        "n_both_success": len(both),
+        "speed_regret_median_mps": med,
+        "speed_regret_median_ci95_mps": ci,
+        "speed_regret_p95_mps": float(np.percentile(regret, 95)) if len(both) else None,
+        "policy_speed_median_both_mps": float(np.median(pol_speed)) if len(both) else None,
+        "oracle_speed_median_both_mps": float(np.median(ora_speed)) if len(both) else None,
+        "policy_success_common": p_rate,
+        "oracle_success_common": o_rate,
+        "success_ratio": (p_rate / o_rate) if n and o_rate > 0 else None,
+        "policy_success_oracle_none": len(missed),
+        "policy_success_oracle_none_seeds": missed,
+    }
+    return summary, rows
+
+
+def oracle_row(
+    rec: OracleRecord,
+    n_evaluated: int,
+    eval_seeds: list,
+    *,
+    seed: int = BOOTSTRAP_SEED,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+) -> dict:
+    """The "oracle" row of a scenario over the episodes the evaluation covers (``eval_seeds``).
+
+    ``success_rate`` with its Wilson interval, and the median touchdown speed of its successes with
+    a bootstrap interval; ``n_episodes`` is the number of common episodes.
+    """
+    if rec.nominal:
+        eps = list(rec.episodes[:n_evaluated])
+    else:
+        wanted = set(eval_seeds)
+        eps = [ep for ep in rec.episodes if ep["seed"] in wanted]
+    k = sum(bool(ep["success"]) for ep in eps)
+    speeds = np.array([float(ep["touchdown_speed_mps"]) for ep in eps if ep["success"]])
+    med, ci = _median_ci(speeds, seed, n_resamples)
+    return {
+        "label": ORACLE_LABEL,
+        "file": rec.path,
+        "objective": rec.objective,
+        "n_episodes": len(eps),
+        "n_in_file": len(rec.episodes),
+        "success_rate": k / len(eps) if eps else None,
+        "success_ci95": list(wilson_interval(k, len(eps))) if eps else None,
+        "speed_median_success_mps": med,
+        "speed_median_success_ci95_mps": ci,
+    }
+
+
+def search_warning(out, policy: str, scenario: str, vs: dict) -> str:
+    """The warning for episodes where ``policy`` succeeds and the oracle found none (``vs``: its
+    :func:`compare_with_oracle` summary), naming the rerun that warm-starts the oracle from them."""
+    seeds = vs["policy_success_oracle_none_seeds"]
+    shown = ", ".join(str(s) for s in seeds[:10]) + (", ..." if len(seeds) > 10 else "")
+    episodes = Path(out) / "episodes" / f"{policy}.{scenario}.json"
+    return (
+        f"{policy} succeeds in {len(seeds)} {scenario} episode(s) where the oracle found none "
+        f"(seeds {shown}): a failure of the oracle's search; rerun `gull oracle --scenario {scenario} "
+        f"--warm-start-from {episodes}` ({vs['oracle_file']})"
+    )
+
+
+def nominal_program(rec: OracleRecord | None, frame_dt_s: float):
+    """(t [s] at each frame's start, alpha [rad], success) of a nominal oracle's program, or None."""
+    if rec is None or not rec.episodes[0].get("alpha_program"):
+        return None
+    prog = np.asarray(rec.episodes[0]["alpha_program"], dtype=np.float64)
+    return np.arange(prog.size) * frame_dt_s, prog, bool(rec.episodes[0]["success"])

@@ -276,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .control.oracle_cli import add_oracle_parser
     from .field.cli import add_track_parser
     from .fit.cli import add_fit_parser
+    from .scale.cli import add_sweep_parser
 
     parser = argparse.ArgumentParser(
         prog="gull", description="gull-landing: the seagull landing study as software"
@@ -289,6 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_evaluate(sub, list(SCENARIOS))
     add_track_parser(sub)
     add_fit_parser(sub)
+    add_sweep_parser(sub)
     add_oracle_parser(sub, resolve_scenario=_oracle_scenario)
     return parser
 

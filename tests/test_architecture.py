@@ -22,6 +22,8 @@ LAYERS = {
     "gull_env.field": 1,
     "gull_env.control": 2,
     "gull_env.fit": 2,  # `gull fit`: imports core and paper, never envs, field, control or agents
+    "gull_env.scale.engine": 1,  # map_chunks (in-process or Dask): fit and control map on it
+    "gull_env.scale": 3,  # `gull sweep`: imports core, paper, fit and the engine
     "gull_env": 3,  # the facade (__init__) and the one-line shims of old module paths
     "agents": 4,
     "gull_env.cli": 5,

@@ -135,6 +135,7 @@ def fit_flight(
     substeps: int = 8,
     params: GullParams = GullParams(),
     progress: bool = False,
+    scheduler=None,
 ) -> FitResult:
     """Fit C_l_max, C_d_max and the wind of ``wind`` ("none", "steady", "steady+gust") to flights.
 
@@ -145,7 +146,9 @@ def fit_flight(
     state x0, z0, v0 is fitted, a nuisance parameter), "spline" (first frame and the smoothing spline's
     slope) or a pair (v_x', v_z) [m/s] (x0, z0 from the first frame). ``bounds``: {name: (lo, hi)}
     instead of the defaults (docs/fit.md). ``n_starts`` starts of the multi-start, ``n_boot`` bootstrap
-    replicates (0: no intervals), on ``threads`` threads (default: :func:`gull_env.core.threads.num_threads`).
+    replicates (0: no intervals), on ``threads`` threads (default: :func:`gull_env.core.threads.num_threads`),
+    or on Dask with ``scheduler`` ("local:N", a scheduler address or a ``distributed.Client``:
+    :func:`gull_env.scale.engine.map_chunks`), which gives the same results.
     """
     t_start = time.perf_counter()
     wind = _check_wind(wind)
@@ -155,6 +158,7 @@ def fit_flight(
         raise ValueError(f"n_boot must be an integer >= 0, got {n_boot!r}")
     substeps = check_positive_int("substeps", substeps)
     threads = num_threads() if threads is None else check_positive_int("threads", threads)
+    _check_scheduler(scheduler)
     prior_list = _priors(priors)
     fl = _flights(flight, flights)
     modes = _v0_modes(v0, len(fl))
@@ -164,17 +168,36 @@ def fit_flight(
     _check_names("prior", [p.name for p in prior_list], problem)
     problem = _make_problem(inputs, wind, shared, modes, bounds, params, prior_list)
     problem = problem.replace(sigma_m=np.maximum(sigma0_of(problem), MIN_SIGMA_M))
-    return _run(problem, modes, n_starts, n_boot, seed, threads, substeps, progress, t_start)
+    with _client(scheduler) as client:
+        return _run(problem, modes, n_starts, n_boot, seed, threads, substeps, progress, t_start, client)
 
 
-def _run(problem, modes, n_starts, n_boot, seed, threads, substeps, progress, t_start):
-    """The multi-start, the re-weighting and the bootstrap of :func:`fit_flight`."""
+def _check_scheduler(scheduler) -> None:
+    if scheduler is not None:
+        from ..scale.engine import parse_scheduler
+
+        parse_scheduler(scheduler)
+
+
+def _client(scheduler):
+    """One Dask client for the whole fit (a LocalCluster starts once), or none."""
+    if scheduler is None:
+        from contextlib import nullcontext
+
+        return nullcontext(None)
+    from ..scale.engine import open_client
+
+    return open_client(scheduler)
+
+
+def _run(problem, modes, n_starts, n_boot, seed, threads, substeps, progress, t_start, client=None):
+    """The multi-start, the re-weighting and the bootstrap of :func:`fit_flight` (on Dask with ``client``)."""
     from tqdm.auto import tqdm
 
     bar = tqdm(total=n_starts + n_boot, desc="gull fit", unit="fit", disable=not progress)
     with bar, one_blas_thread():
         bar.set_postfix_str("multi-start")
-        results = multistart(problem, design(problem, n_starts, seed), threads, bar)
+        results = multistart(problem, design(problem, n_starts, seed), threads, bar, scheduler=client)
         best = min(results, key=lambda r: r.cost)
         p_hat = problem.coords.to_p(best.q)
         sigma = np.maximum(residual_sigmas(problem, p_hat, MIN_SIGMA_M), sigma0_of(problem))
@@ -184,12 +207,18 @@ def _run(problem, modes, n_starts, n_boot, seed, threads, substeps, progress, t_
         costs = np.array([0.5 * np.sum(problem.residuals(problem.coords.to_p(r.q))[0] ** 2) for r in results])
         n_conv = int(np.sum(costs <= costs.min() * (1 + 1e-5) + 1e-9))
         bar.set_postfix_str("bootstrap")
-        samples = _bootstrap(problem, p_hat, modes, n_boot, seed, threads, substeps, bar) if n_boot else None
+        samples = (
+            _bootstrap(problem, p_hat, modes, n_boot, seed, threads, substeps, bar, client)
+            if n_boot
+            else None
+        )
     ends = np.array([problem.coords.to_p(r.q) for r in results])
     return _result(problem, p_hat, samples, ends, n_conv, t_start)
 
 
-def _bootstrap(problem: Problem, p_hat, modes, n_boot, seed, threads, substeps, bar) -> np.ndarray:
+def _bootstrap(
+    problem: Problem, p_hat, modes, n_boot, seed, threads, substeps, bar, client=None
+) -> np.ndarray:
     """The bootstrap replicates: the same parameters, box, weights and priors on every replicate."""
     fixed = {n: (lo, hi) for n, lo, hi in zip(problem.names, problem.lower, problem.upper, strict=True)}
     shared = _shared_of(problem)
@@ -200,7 +229,7 @@ def _bootstrap(problem: Problem, p_hat, modes, n_boot, seed, threads, substeps, 
 
     noise = np.maximum(residual_sigmas(problem, p_hat, MIN_SIGMA_M), sigma0_of(problem))
     prepare = lambda f: prepare_flight(f, substeps)  # noqa: E731
-    return bootstrap(problem, p_hat, noise, rebuild, prepare, n_boot, seed, threads, bar)
+    return bootstrap(problem, p_hat, noise, rebuild, prepare, n_boot, seed, threads, bar, scheduler=client)
 
 
 def sigma0_of(problem: Problem) -> np.ndarray:

@@ -60,6 +60,7 @@ def _cmd_fit(args) -> int:
         seed=args.seed,
         threads=args.threads,
         progress=not args.no_progress,
+        scheduler=args.scheduler,
     )
     print(result.table())
     print(f"wrote {args.out}/fit.json, fit.txt" + ("" if args.no_figures else " and figures"))
@@ -119,6 +120,13 @@ def add_fit_parser(sub) -> None:
     )
     p.add_argument(
         "--threads", type=int, default=None, help="threads (default: the cores this process may use)"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="SPEC",
+        help="run the starts and the bootstrap on Dask: local:N (a LocalCluster of N workers) or "
+        "tcp://host:8786 (a running scheduler); default: threads in this process (docs/cluster.md)",
     )
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--force", action="store_true", help="replace the output directory's earlier output")

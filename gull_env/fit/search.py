@@ -141,8 +141,31 @@ def solve_start(problem: Problem, q0: np.ndarray, max_nfev: int = 300) -> StartR
     return StartResult(q_start=np.asarray(q0), q=r5.q, cost=r5.cost, nfev=nfev + r5.nfev)
 
 
-def multistart(problem: Problem, starts: np.ndarray, threads: int, bar=None, max_nfev: int = 300):
-    """:func:`solve_start` from every start; ``threads`` workers (the kernel releases the GIL)."""
+def _start_task(q0: np.ndarray, shared) -> StartResult:
+    """One start on a Dask worker (:func:`multistart` with a scheduler)."""
+    problem, max_nfev = shared
+    with one_blas_thread():
+        return solve_start(problem, q0, max_nfev)
+
+
+def multistart(
+    problem: Problem, starts: np.ndarray, threads: int, bar=None, max_nfev: int = 300, scheduler=None
+):
+    """:func:`solve_start` from every start; ``threads`` workers (the kernel releases the GIL), or on
+    Dask with ``scheduler`` (:func:`gull_env.scale.engine.map_chunks`: the same results, in order)."""
+    if scheduler is not None:
+        from ..scale.engine import map_chunks
+
+        on_done = None if bar is None else bar.update
+        return map_chunks(
+            _start_task,
+            list(starts),
+            scheduler,
+            shared=(problem, max_nfev),
+            progress=False,
+            on_done=on_done,
+            desc="gull-fit-start",
+        )
 
     def one(q0):
         with one_blas_thread():

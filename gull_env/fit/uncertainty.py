@@ -94,6 +94,22 @@ def _replicate_flight(problem: Problem, p: np.ndarray, f: int, sigma, sigma_thet
     )
 
 
+def _replicate(b: int, ctx) -> np.ndarray:
+    """Replicate ``b`` of :func:`bootstrap`: its flights, its prior means, its refit (NaN if it failed)."""
+    problem, p, sigma, sigma_theta, q_hat, rebuild, prepare, seed = ctx
+    rng = np.random.default_rng([seed, 7919, b])
+    try:
+        flights = [_replicate_flight(problem, p, f, sigma[f], sigma_theta[f], rng) for f in range(len(sigma))]
+        means = [p[problem.names.index(pr.name)] + pr.sd * rng.standard_normal() for pr in problem.priors]
+        rep = rebuild(tuple(prepare(fl) for fl in flights))
+        with one_blas_thread():
+            res = solve_from(rep, q_hat, prior_means=means or None, max_nfev=200)
+        out = rep.coords.to_p(res.q)
+    except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+        out = np.full(p.size, np.nan)
+    return out if np.all(np.isfinite(out)) else np.full(p.size, np.nan)
+
+
 def bootstrap(
     problem: Problem,
     p: np.ndarray,
@@ -104,32 +120,37 @@ def bootstrap(
     seed: int,
     threads: int,
     bar=None,
+    scheduler=None,
 ) -> np.ndarray:
     """(n_boot, P) refitted parameters of the bootstrap replicates (rows of NaN where a refit failed).
 
     ``sigma`` (F, 2): the noise of x', z per flight [m]; ``rebuild(inputs)`` makes the problem for the
     replicate's flights (same parameters, box, weights and priors); ``prepare(flight)`` smooths one
-    flight as the fit did.
+    flight as the fit did. ``scheduler``: the replicates on Dask (:func:`gull_env.scale.engine.map_chunks`;
+    each replicate's random numbers depend only on ``seed`` and its number, so the results are the same).
     """
     sigma_theta = [noise_sd(inp.theta) for inp in problem.inputs]
-    q_hat = problem.coords.to_q(p)
+    ctx = (problem, p, sigma, sigma_theta, problem.coords.to_q(p), rebuild, prepare, seed)
+    if scheduler is not None:
+        from ..scale.engine import map_chunks
+
+        on_done = None if bar is None else bar.update
+        out = map_chunks(
+            _replicate,
+            range(n_boot),
+            scheduler,
+            shared=ctx,
+            progress=False,
+            on_done=on_done,
+            desc="gull-fit-boot",
+        )
+        return np.array(out).reshape(n_boot, p.size)
 
     def one(b: int) -> np.ndarray:
-        rng = np.random.default_rng([seed, 7919, b])
-        try:
-            flights = [
-                _replicate_flight(problem, p, f, sigma[f], sigma_theta[f], rng) for f in range(len(sigma))
-            ]
-            means = [p[problem.names.index(pr.name)] + pr.sd * rng.standard_normal() for pr in problem.priors]
-            rep = rebuild(tuple(prepare(fl) for fl in flights))
-            with one_blas_thread():
-                res = solve_from(rep, q_hat, prior_means=means or None, max_nfev=200)
-            out = rep.coords.to_p(res.q)
-        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
-            out = np.full(p.size, np.nan)
+        out = _replicate(b, ctx)
         if bar is not None:
             bar.update()
-        return out if np.all(np.isfinite(out)) else np.full(p.size, np.nan)
+        return out
 
     if threads <= 1 or n_boot < 2:
         return np.array([one(b) for b in range(n_boot)]).reshape(n_boot, p.size)

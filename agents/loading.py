@@ -132,7 +132,11 @@ def load_agent(
     from .safe_load import load_model
 
     check_algo(algo)
-    path = default_model_path(algo, env_id) if path is None else Path(path)
+    if path is None:  # the committed model: ALGO_ENVID.zip, else the lowest seed's ALGO_ENVID_seedK.zip
+        from .eval_seeds import agent_model_files
+
+        path = agent_model_files(algo, env_id)[0]
+    path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no {algo} model file (train one with `gull train --algo {algo}`)")
     config = model_config(path, algo, allow_code=allow_code, env_id=env_id)

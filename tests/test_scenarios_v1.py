@@ -177,9 +177,11 @@ def test_bad_names_sizes_and_mixed_env_ids_are_refused(tmp_path, capsys):
 
 # ---- evaluation on v1 ----------------------------------------------------------------------------
 def test_gull_evaluate_on_v1_reports_v1s_outcomes_and_v0_keeps_its_keys(tmp_path):
-    assert default_policies(V1) == ("seagull", "glide", "flare")  # no committed v1 agent yet
+    # the committed v1 agents (agents/models/*_GullLanding-v1_seedK.zip) are default policies
+    assert default_policies(V1) == ("seagull", "ppo", "sac", "glide", "flare")
     out = tmp_path / "v1"
-    assert main(["evaluate", "--env-id", V1, "--episodes", "3", "--out", str(out), "--no-progress"]) == 0
+    argv = ["evaluate", "--env-id", V1, "--policies", "seagull,glide,flare", "--episodes", "3"]
+    assert main([*argv, "--out", str(out), "--no-progress"]) == 0
     data = json.loads((out / "evaluation.json").read_text())
     assert data.pop("env_id") == V1
     assert list(data.pop("scenarios")) == ["nominal", "randomized", "windy", "gusty"]

@@ -56,6 +56,10 @@ GullLanding-v1:
     gust_range_mps: [-0.7, 0.7]
     gust_start_range_s: [0.0, 1.2]
     gust_length_range_s: [0.2, 1.0]
+    # the reward: success weighs more than on v0, speed less (counted from 4.5 m/s as v0's SAC). Seed 0,
+    # learning curve on the first 100 v1 randomized episodes, trained without wind: v0's weights
+    # (accuracy 20, speed 25, success 20) gave 11 / 14 / 20 % at 0.25 / 0.75 / 1.25e6 steps (flaring
+    # for speed, it struck the buoy's side); these gave 19 / 69 / 86 % at 0.25 / 0.75 / 1e6
     touchdown_speed_ref_mps: 4.5
     reward_weights:
       accuracy: 20.0

@@ -44,8 +44,8 @@ GullLanding-v1:
         min_action: -1.0
         max_action: 1.0
     - agents.wrappers.ScaledObservation
-  # the training distribution of ppo.yml's GullLanding-v1 entry (see there and docs/agents.md), with
-  # v0 SAC's reward (accuracy 30, speed 25 counted from 4.5 m/s, success 20)
+  # the training distribution and the reward of ppo.yml's GullLanding-v1 entry (see there and
+  # docs/agents-v1.md); 3e5 steps, against v0's 4.8e5, to stay within 15 min on a busy 2-core machine
   env_kwargs:
     init_speed_frac: 0.12
     init_height_m: 0.25

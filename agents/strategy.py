@@ -25,6 +25,7 @@ __all__ = [
     "flight_measures",
     "episode_programs",
     "replay_measures",
+    "merge_warm_starts",
 ]
 
 #: the flare begins at the first frame with alpha above pi/8 + this (as `gull oracle --flight`)
@@ -102,3 +103,21 @@ def replay_measures(spec, program) -> dict:
         "alpha_rad": program[: max(frames, 1)].tolist(),
         "path_m": rep["path"][0][: frames + 1].tolist(),
     }
+
+
+def merge_warm_starts(paths) -> dict:
+    """One warm-start file's content for `gull oracle --warm-start-from` from several episodes files.
+
+    Every episode's ``seed`` and ``alpha_program`` of every file (episodes/*.json or oracle.json),
+    the same seed repeated once per file: the oracle starts from each of them. ValueError naming a
+    file of another env id than the first's.
+    """
+    episodes, env_id = [], None
+    for path in paths:
+        data = episode_programs(path)
+        this = data["header"].get("env_id")
+        env_id = this if env_id is None else env_id
+        if this != env_id:
+            raise ValueError(f"{path}: env_id {this!r}, but the first file's is {env_id!r}")
+        episodes += [{"seed": r["seed"], "alpha_program": r["alpha_program"]} for r in data["rows"]]
+    return {"env_id": env_id, "episodes": episodes}

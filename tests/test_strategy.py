@@ -42,3 +42,21 @@ def test_the_replayed_measures_are_the_envs_and_a_flight_is_measured_on_its_own_
     assert 0 < f["stall_distance_m"] < 6 and 0 < f["flare_onset_s"] < f["touchdown_time_s"] == pytest.approx(
         1.5, abs=0.01
     )
+
+
+def test_warm_starts_merge_every_program_and_refuse_another_env(tmp_path):
+    import json
+
+    from agents.strategy import merge_warm_starts
+
+    def write(name, env_id, seeds):
+        rows = [{"seed": s, "alpha_program": [0.3, 0.4 + s / 100]} for s in seeds]
+        (tmp_path / name).write_text(json.dumps({"env_id": env_id, "episodes": rows}))
+        return tmp_path / name
+
+    merged = merge_warm_starts(
+        [write("a.json", "GullLanding-v1", [1, 2]), write("b.json", "GullLanding-v1", [2])]
+    )
+    assert [e["seed"] for e in merged["episodes"]] == [1, 2, 2] and merged["env_id"] == "GullLanding-v1"
+    with pytest.raises(ValueError, match="c.json: env_id 'GullLanding-v0'"):
+        merge_warm_starts([tmp_path / "a.json", write("c.json", "GullLanding-v0", [1])])

@@ -9,6 +9,7 @@ The envs add only their Gymnasium interface.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping
 
@@ -271,6 +272,31 @@ class LandingBatch:
             self.turb[rows] = self.turb_a[rows] * self.turb[rows] + self.turb_b[rows] * noise
         else:
             self.turb[rows] = advance_turbulence(self.cfg, self.turb[rows], noise)
+
+    def wind_ahead(self, frames: int, rngs) -> np.ndarray:
+        """(n, frames, 2): the wind [m/s] each row is held over in its next ``frames`` frames.
+
+        Foresight, read-only: the turbulence is drawn from copies of ``rngs`` (each row's own
+        generator) in the order the vector env's steps draw from them (a frame's turbulence, then
+        its sensor noise), so the rows, their generators and every episode stay as they are.
+        """
+        rngs = [copy.deepcopy(rng) for rng in rngs]
+        turb, t = self.turb.copy(), self.state[:, S_T].copy()
+        out = np.empty((self.n, frames, 2))
+        for k in range(frames):
+            out[:, k] = self._wind(t, self.offset, turb, self.gust) if self._time_varying_wind else self.wind
+            if self.cfg.turbulence is not None:
+                noise = np.stack([rng.normal(size=2) for rng in rngs])
+                turb = (
+                    self.turb_a * turb + self.turb_b * noise
+                    if self._v1
+                    else advance_turbulence(self.cfg, turb, noise)
+                )
+            if self.noisy:
+                for rng in rngs:
+                    rng.normal(size=self.noise_std.size)
+            t = t + self.cfg.frame_dt_s
+        return out
 
     def add_noise(self, obs: np.ndarray, rows, rngs) -> np.ndarray:
         """Sensor noise on ``obs`` rows ``rows`` (in place), clipped to the observation bounds."""

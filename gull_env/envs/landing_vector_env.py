@@ -208,6 +208,37 @@ class GullLandingVectorEnv(VectorEnv):
         obs[rows] = self._batch.obs[rows]
         self._batch.add_noise(obs, np.flatnonzero(rows), self._rngs)
 
+    # ---- read-only views of the simulation (copies; they draw nothing, change nothing) ----
+    def sim_state(self) -> np.ndarray:
+        """Every sub-env's true state, a copy (num_envs, 7): columns ``layout.STATE_FIELDS``.
+
+        x_m, z_m, vx_mps, vz_mps, alpha_rad, t_s, frame (the observation is relative to the buoy
+        top and carries the sensor noise; this is the state the kernel steps).
+        """
+        return self._batch.state.copy()
+
+    def buoy_top(self) -> np.ndarray:
+        """Every sub-env's buoy top (x, z) [m], a copy (num_envs, 2)."""
+        return self._batch.buoy.copy()
+
+    def frame_wind(self) -> np.ndarray:
+        """The wind (w_x', w_z') [m/s] each sub-env was held over in its last frame (after reset: its
+        first frame's), a copy (num_envs, 2)."""
+        return self._batch.wind.copy()
+
+    def foresight_wind(self, frames: int) -> np.ndarray:
+        """The wind [m/s] each sub-env will be held over in its next ``frames`` frames, (num_envs, frames, 2).
+
+        Foresight for planners (``gull oracle``): the turbulence realisation ahead, drawn from
+        copies of the sub-envs' generators exactly as :meth:`step` will draw it, for a sub-env that
+        keeps flying (one waiting for its autoreset starts a new episode instead). Nothing changes:
+        the episodes go on as if it had not been called.
+        """
+        frames = check_positive_int("frames", frames)
+        if not self._rngs:
+            raise ResetNeeded("Cannot call foresight_wind() before calling reset()")
+        return self._batch.wind_ahead(frames, self._rngs)
+
     def render(self):
         """A tuple of rgb_array frames, one per sub-env (None without a render_mode)."""
         if self.render_mode is None:

@@ -7,11 +7,9 @@ evaluates every seed when there are two or more.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-from gull_env import ENV_ID
-
+from .loading import agent_model_files
 from .stats import iqm_interval
 
 __all__ = ["SEED_METRICS", "SEED_ORACLE_METRICS", "agent_model_files", "seed_models", "evaluate_seeds"]
@@ -20,30 +18,6 @@ __all__ = ["SEED_METRICS", "SEED_ORACLE_METRICS", "agent_model_files", "seed_mod
 SEED_METRICS = ("success_rate", "miss_median_m", "speed_median_mps")
 #: with --oracle, also these of each seed's comparison (agents.oracle_compare.compare_with_oracle)
 SEED_ORACLE_METRICS = ("speed_regret_median_mps", "success_ratio")
-
-
-def agent_model_files(algo: str, env_id: str = ENV_ID, model_dir=None) -> tuple[Path, dict[int, Path]]:
-    """(the model of the policy ``algo``, {seed: model} of the several-seed files) in ``model_dir``.
-
-    ``model_dir`` None: agents/models. The seed files are ``ALGO_ENVID_seedK.zip`` (`gull train
-    --seeds`). The policy's model is ``ALGO_ENVID.zip`` if it exists, else the lowest seed's,
-    else ``ALGO_ENVID.zip`` (which then does not exist: loading it names it).
-    """
-    from .loading import default_model_path
-
-    folder = default_model_path(algo, env_id).parent if model_dir is None else Path(model_dir)
-    main = folder / f"{algo}_{env_id}.zip"
-    pattern = re.compile(rf"{re.escape(algo)}_{re.escape(env_id)}_seed(\d+)\.zip")
-    seeds = {}
-    if folder.is_dir():
-        for p in folder.iterdir():
-            m = pattern.fullmatch(p.name)
-            if m and p.is_file():
-                seeds[int(m.group(1))] = p
-    seeds = dict(sorted(seeds.items()))
-    if not main.exists() and seeds:
-        main = next(iter(seeds.values()))
-    return main, seeds
 
 
 def seed_models(names, model_dir, env_id: str, allow_code: bool) -> dict:

@@ -6,6 +6,7 @@ Evaluation imports this module, never :mod:`agents.training`.
 from __future__ import annotations
 
 import json
+import re
 import warnings
 from pathlib import Path
 
@@ -18,7 +19,14 @@ from .agent_env import DEFAULT_WRAPPERS, vector_env_class
 from .hyperparams import ENV_ID, check_algo, check_hyperparams, hyperparams_path, load_hyperparams
 from .wrappers import ACCELERATION_NAMES
 
-__all__ = ["AgentPolicy", "agent_policy", "load_agent", "model_config", "default_model_path"]
+__all__ = [
+    "AgentPolicy",
+    "agent_policy",
+    "load_agent",
+    "model_config",
+    "default_model_path",
+    "agent_model_files",
+]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -106,6 +114,28 @@ class AgentPolicy:
         return alpha.astype(np.float32), (raw.copy() if self.uses_acceleration else state)
 
 
+def agent_model_files(algo: str, env_id: str = ENV_ID, model_dir=None) -> tuple[Path, dict[int, Path]]:
+    """(the model of the policy ``algo``, {seed: model} of the several-seed files) in ``model_dir``.
+
+    ``model_dir`` None: agents/models. The seed files are ``ALGO_ENVID_seedK.zip`` (`gull train
+    --seeds`). The policy's model is ``ALGO_ENVID.zip`` if it exists, else the lowest seed's,
+    else ``ALGO_ENVID.zip`` (which then does not exist: loading it names it).
+    """
+    folder = default_model_path(algo, env_id).parent if model_dir is None else Path(model_dir)
+    main = folder / f"{algo}_{env_id}.zip"
+    pattern = re.compile(rf"{re.escape(algo)}_{re.escape(env_id)}_seed(\d+)\.zip")
+    seeds = {}
+    if folder.is_dir():
+        for p in folder.iterdir():
+            m = pattern.fullmatch(p.name)
+            if m and p.is_file():
+                seeds[int(m.group(1))] = p
+    seeds = dict(sorted(seeds.items()))
+    if not main.exists() and seeds:
+        main = next(iter(seeds.values()))
+    return main, seeds
+
+
 def agent_policy(model, algo: str, cfg, wrappers) -> AgentPolicy:
     """``model`` behind the raw interface of the env configured by ``cfg`` (a LandingConfig)."""
     return AgentPolicy(
@@ -133,8 +163,6 @@ def load_agent(
 
     check_algo(algo)
     if path is None:  # the committed model: ALGO_ENVID.zip, else the lowest seed's ALGO_ENVID_seedK.zip
-        from .eval_seeds import agent_model_files
-
         path = agent_model_files(algo, env_id)[0]
     path = Path(path)
     if not path.exists():

@@ -2,9 +2,9 @@
 
 For each episode of a scenario (the same seeds as `gull evaluate`), differential
 evolution searches alpha programs with the episode's start, wind and turbulence known in
-advance (`gull_env.control.open_loop.best_open_loop`). A success proves that a landing
-exists; a failure proves nothing (the search may have missed one), so the success rate is
-a lower estimate of the foresight optimum, not a bound on what a policy can reach.
+advance (`gull_env.control.open_loop.best_open_loop`). A success is a landing found (its
+program landed in the env); a failure says nothing (the search may have missed one), so the
+success rate is a lower estimate of the foresight optimum, not a limit on what a policy can reach.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from .evaluation import check_episodes
 from .jsonout import write_json
 from .scenarios import SCENARIO_SEEDS, scenario_kwargs
 
-__all__ = ["open_loop_bound", "write_bound"]
+__all__ = ["open_loop_search", "write_search"]
 
 
 def _wind_offset_mps(kwargs: dict, seed: int) -> float:
@@ -29,7 +29,7 @@ def _wind_offset_mps(kwargs: dict, seed: int) -> float:
     return float(offset[0])
 
 
-def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True, **search) -> dict:
+def open_loop_search(scenario: str, episodes: int = 100, *, progress: bool = True, **search) -> dict:
     """Best open-loop landing of each of the first ``episodes`` episodes of ``scenario``."""
     from tqdm.auto import tqdm
 
@@ -40,7 +40,7 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
     nominal = scenario == "nominal"
     rows = []
     for k in tqdm(
-        range(episodes), desc=f"open-loop bound ({scenario})", unit="episode", disable=not progress
+        range(episodes), desc=f"open-loop search ({scenario})", unit="episode", disable=not progress
     ):
         seed = SCENARIO_SEEDS[scenario] + k
         r = best_open_loop(
@@ -69,4 +69,4 @@ def open_loop_bound(scenario: str, episodes: int = 100, *, progress: bool = True
     }
 
 
-write_bound = write_json
+write_search = write_json

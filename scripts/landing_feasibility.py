@@ -6,7 +6,7 @@ Usage: python scripts/landing_feasibility.py --scenario windy [--episodes 100]
 
 import argparse
 
-from agents.feasibility import open_loop_bound, write_bound
+from agents.feasibility import open_loop_search, write_search
 from gull_env.core.outputs import check_file_targets
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -22,10 +22,10 @@ a = p.parse_args()
 out = a.out or f"results/feasibility/{a.scenario}.json"
 try:
     check_file_targets([out], a.force)  # before the search, not after
-    r = open_loop_bound(
+    r = open_loop_search(
         a.scenario, a.episodes, n_knots=a.knots, span_s=a.span, popsize=a.popsize, maxiter=a.maxiter
     )
-    path = write_bound(r, out, a.force)
+    path = write_search(r, out, a.force)
 except (ValueError, OSError) as exc:
     raise SystemExit(f"error: {exc}") from None
 print(

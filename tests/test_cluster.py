@@ -148,3 +148,20 @@ def test_a_killed_worker_loses_nothing(client):
     _same(done["result"], serial)
     client.wait_for_workers(2, timeout=30)  # the nanny started a new one
     assert victim not in client.run(os.getpid).values()
+
+
+def test_the_oracle_on_dask_gives_the_in_process_episodes():
+    """`gull oracle --scheduler`: one Dask task per episode, the same rows in episode order."""
+    from gull_env.control.oracle import OracleOptions
+    from gull_env.control.oracle_run import ScenarioData, run_oracle
+
+    sc = ScenarioData(
+        "randomized", "GullLanding-v0", 10000, 2, {"init_speed_frac": 0.1, "init_height_m": 0.2}
+    )
+    quick = OracleOptions(n_random=2, n_starts=1, max_iter=30, smooth_max_iter=10, mode_rounds=2, patience=1)
+    serial = run_oracle(sc, "min_speed", 0.0, 2, quick, workers=1, progress=False)
+    dist = run_oracle(sc, "min_speed", 0.0, 2, quick, progress=False, scheduler="local:2")
+    timing = ("solve_s", "solve_cpu_s")  # the clocks differ; everything else is the same, bit for bit
+    strip = [{k: v for k, v in r.items() if k not in timing} for r in serial["episodes"]]
+    assert strip == [{k: v for k, v in r.items() if k not in timing} for r in dist["episodes"]]
+    assert [r["seed"] for r in dist["episodes"]] == [10000, 10001]

@@ -46,10 +46,10 @@ def test_best_open_loop_finds_a_landing_from_the_nominal_start():
         best_open_loop({}, popsize=0)
 
 
-def test_open_loop_bound_summarises_episodes_and_keeps_user_files(tmp_path):
-    from agents.feasibility import open_loop_bound, write_bound
+def test_open_loop_search_summarises_episodes_and_keeps_user_files(tmp_path):
+    from agents.feasibility import open_loop_search, write_search
 
-    r = open_loop_bound("windy", 2, progress=False, n_knots=3, popsize=3, maxiter=2)
+    r = open_loop_search("windy", 2, progress=False, n_knots=3, popsize=3, maxiter=2)
     assert r["n_episodes"] == 2 and [e["seed"] for e in r["episodes"]] == [
         SCENARIO_SEEDS["windy"],
         SCENARIO_SEEDS["windy"] + 1,
@@ -60,8 +60,8 @@ def test_open_loop_bound_summarises_episodes_and_keeps_user_files(tmp_path):
     assert [e["wind_offset_mps"] for e in r["episodes"]] == pytest.approx(
         venv._batch.offset[:, 0].tolist(), abs=1e-12
     )
-    path = write_bound(r, tmp_path / "b.json")
+    path = write_search(r, tmp_path / "b.json")
     with pytest.raises(FileExistsError, match="--force"):
-        write_bound(r, path)
+        write_search(r, path)
     with pytest.raises(ValueError, match="unknown scenario"):
-        open_loop_bound("storm", 1)
+        open_loop_search("storm", 1)

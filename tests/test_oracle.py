@@ -14,13 +14,24 @@ from gull_env.control.oracle_run import ScenarioData, load_warm_starts, regret, 
 
 #: a short approach: 1.6 m before the buoy top, 0.45 m above it (about 25 frames)
 SHORT = {"state": (3.2, 1.4, 5.0, -0.6)}
-FAST = OracleOptions(horizon_offsets=(-2, 0, 2), n_random=2, n_starts=1, mode_rounds=3)
+FAST = OracleOptions(n_random=2, n_starts=1, mode_rounds=3, patience=1)
 
 
 @pytest.fixture(scope="module")
 def short_v1():
     spec = EpisodeSpec("GullLanding-v1", {}, None, SHORT)
     return spec, solve_episode(spec, "min_speed", opts=FAST)
+
+
+def test_an_answer_does_not_depend_on_what_the_process_solved_before(short_v1):
+    import gull_env.control.oracle_nlp as oracle_nlp
+
+    spec, row = short_v1
+    oracle_nlp.nlp_of.cache_clear()  # built again, after an episode whose NLPs have other sizes
+    other = EpisodeSpec("GullLanding-v1", {}, None, {"state": (2.6, 1.5, 5.2, -0.5)})
+    assert solve_episode(other, "min_speed", opts=FAST)["success"]
+    again = solve_episode(spec, "min_speed", opts=FAST)
+    assert again["alpha_program"] == row["alpha_program"]
 
 
 def test_the_program_replayed_in_the_env_succeeds_with_the_reported_speed(short_v1):
@@ -38,19 +49,29 @@ def test_min_speed_beats_the_simple_baselines(short_v1):
     assert not landed.any() or row["touchdown_speed_mps"] < base["speed_mps"][landed].min()
 
 
-def test_the_wind_is_the_episode_s_own():
-    spec = EpisodeSpec("GullLanding-v0", {"wind_random_mps": 1.5, "turbulence": "light"}, 20003, None)
+@pytest.mark.parametrize(
+    "env_id, kwargs, seed",
+    [
+        ("GullLanding-v0", {"wind_random_mps": 1.5, "turbulence": "light", "obs_noise_std": 0.05}, 20003),
+        ("GullLanding-v1", {"turbulence": "light"}, 7),
+    ],
+)
+def test_the_wind_is_the_episode_s_own_and_reading_it_changes_nothing(env_id, kwargs, seed):
+    spec = EpisodeSpec(env_id, kwargs, seed, None)
     ep = setup_episode(spec)
-    venv = spec.venv(1)
+    venv, plain = spec.venv(1), spec.venv(1)
     spec.reset(venv)
+    spec.reset(plain)
     for n in range(20):
-        venv.step(np.array([0.3]))
-        assert np.allclose(venv._batch.wind[0], ep.wind[n], rtol=0, atol=1e-12)
+        venv.foresight_wind(5)  # a read between steps: the episode goes on as without it
+        obs, *_ = venv.step(np.array([0.3]))
+        assert np.array_equal(obs, plain.step(np.array([0.3]))[0])
+        assert np.array_equal(venv.frame_wind()[0], ep.wind[n])
 
 
 def test_a_successful_warm_start_is_never_lost():
     spec = EpisodeSpec("GullLanding-v1", {}, None, SHORT)
-    useless = OracleOptions(horizon_offsets=(0,), n_random=0, n_starts=1, mode_rounds=1, max_iter=1)
+    useless = OracleOptions(n_random=0, n_starts=1, smooth_start=False, mode_rounds=1, max_iter=1, patience=1)
     given = solve_episode(spec, "min_speed", opts=FAST)["alpha_program"]
     row = solve_episode(spec, "min_speed", opts=useless, warm=[given])
     assert (
@@ -82,6 +103,20 @@ def test_oracle_json_keys_and_regret(tmp_path):
     assert load_warm_starts(path)[0][0].size == len(row["alpha_program"])
     with pytest.raises(FileExistsError, match="--force"):
         write_oracle(r, tmp_path / "o")
+    # gull evaluate's per-episode file (DIR/episodes/POLICY.SCENARIO.json) has the same shape
+    policy_file = tmp_path / "ppo.short.json"
+    policy_file.write_text(
+        json.dumps(
+            {
+                "env_id": "GullLanding-v1",
+                "policy": "ppo",
+                "scenario": "short",
+                "first_seed": 0,
+                "episodes": [{"seed": 0, "success": True, "speed_mps": 4.4, "alpha_program": [0.3, 0.4]}],
+            }
+        )
+    )
+    assert load_warm_starts(policy_file)[0][0].tolist() == [0.3, 0.4]
     reg = regret(r, [{"seed": 0, "success": True, "speed_mps": row["touchdown_speed_mps"] + 0.5}])
     assert reg[0]["speed_regret_mps"] == pytest.approx(0.5)
 
@@ -90,7 +125,7 @@ def test_an_infeasible_start_is_none_found_not_a_crash():
     # far too fast and too low: nothing perches
     spec = EpisodeSpec("GullLanding-v1", {}, None, {"state": (3.6, 1.0, 20.0, -3.0)})
     row = solve_episode(
-        spec, "stall_time", opts=OracleOptions(horizon_offsets=(0,), n_random=0, n_starts=1, mode_rounds=1)
+        spec, "stall_time", opts=OracleOptions(n_random=0, n_starts=1, mode_rounds=1, patience=1)
     )
     assert not row["success"] and row["found"] == "none found" and row["objective_value"] is None
 

@@ -59,7 +59,17 @@ def add_oracle_parser(sub, resolve_scenario=None) -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=None, help="default: the scenario's")
     p.add_argument("--warm-start-from", help="JSON whose episodes have seed and alpha_program")
     p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    p.add_argument("--thorough", action="store_true", help="start every solve from the smoothed model")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="SPEC",
+        help="run the episodes on Dask: local:N or tcp://host:8786 (the [cluster] extra; docs/cluster.md)",
+    )
+    p.add_argument(
+        "--thorough",
+        action="store_true",
+        help="search more starts, each from the smoothed and the exact model",
+    )
     p.add_argument("--max-alpha-rate", type=float, default=None, help="extra |d alpha/dt| limit [rad/s]")
     p.add_argument("--out", required=True, help="output directory (oracle.json; --flight: flight.json)")
     p.add_argument("--force", action="store_true")
@@ -83,18 +93,19 @@ def _scenario(a, resolve_scenario):
 
 def run_oracle_command(a, resolve_scenario=None) -> int:
     """Run ``gull oracle``; errors are one line (ValueError, OSError, a missing extra)."""
+    from dataclasses import replace
+
     from ..core.checks import MissingExtraError
     from ..core.outputs import check_dir_target
-    from .oracle import OracleOptions
+    from .oracle import DEFAULT_OPTIONS, THOROUGH_OPTIONS
     from .oracle_model import casadi
 
     try:
         names = ["flight.json", "flight.png"] if a.flight else ["oracle.json"]
         check_dir_target(a.out, a.force, where=f"--out {a.out}", names=names)  # before any computing
         casadi()
-        opts = OracleOptions(
-            max_alpha_rate_radps=a.max_alpha_rate, smooth_all=a.thorough, max_iter=400 if a.thorough else 150
-        )
+        base = THOROUGH_OPTIONS if a.thorough else DEFAULT_OPTIONS
+        opts = replace(base, max_alpha_rate_radps=a.max_alpha_rate)
         if a.flight:
             from .oracle_flight import compare_flight, write_comparison
 
@@ -112,7 +123,7 @@ def _run_scenario(a, resolve_scenario, opts) -> int:
     sc = _scenario(a, resolve_scenario)
     warm = load_warm_starts(a.warm_start_from) if a.warm_start_from else None
     episodes = a.episodes if a.episodes is not None else sc.episodes
-    r = run_oracle(sc, a.objective, a.lam, episodes, opts, warm, a.workers)
+    r = run_oracle(sc, a.objective, a.lam, episodes, opts, warm, a.workers, scheduler=a.scheduler)
     path = write_oracle(r, a.out, a.force)
     speed = "-" if r["speed_median_mps"] is None else f"{r['speed_median_mps']:.3f} m/s"
     print(

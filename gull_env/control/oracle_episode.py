@@ -68,23 +68,13 @@ class Episode:
 
 
 def setup_episode(spec: EpisodeSpec) -> Episode:
-    """The episode's start and its wind over every frame, as the vector env draws them."""
+    """The episode's start and its wind over every frame, as the vector env draws them (foresight)."""
     venv = spec.venv(1)
     spec.reset(venv)
-    b, cfg = venv._batch, venv.config
-    start, buoy = b.state[0, [S_X, S_Z, S_VX, S_VZ, S_ALPHA]].copy(), b.buoy[0].copy()
-    rows = np.zeros(1, np.int64)
-    wind = np.empty((cfg.max_frames, 2))
-    t = b.state[0, S_T]
-    obs = b.obs.copy()
-    for n in range(cfg.max_frames):  # the order of GullLandingVectorEnv.step
-        w = b._wind(np.array([t]), b.offset[:1], b.turb[:1], b.gust[:1]) if cfg.time_varying_wind else b.wind
-        wind[n] = w[0]
-        b.advance_turbulence(rows, venv._rngs)
-        if b.noisy:
-            b.add_noise(obs, rows, venv._rngs)
-        t = t + cfg.frame_dt_s
-    return Episode(spec, cfg, cfg.kernel_params(), start, buoy, wind)
+    cfg = venv.config
+    start = venv.sim_state()[0, [S_X, S_Z, S_VX, S_VZ, S_ALPHA]]
+    wind = venv.foresight_wind(cfg.max_frames)[0]
+    return Episode(spec, cfg, cfg.kernel_params(), start, venv.buoy_top()[0], wind)
 
 
 def _commands(programs: np.ndarray, n: int) -> np.ndarray:
@@ -99,36 +89,37 @@ def replay(spec: EpisodeSpec, programs) -> dict:
     """Fly each program (rows of commands, one per frame, the last held) in the env; the outcomes.
 
     Arrays (S,): ``success``, ``outcome``, ``speed_mps``, ``miss_m``, ``time_s``, ``frames`` (frames
-    until the episode ended), ``stall_distance_m``, ``stall_time_s`` (alpha above pi/8); ``path``
+    until the episode ended), ``segment`` (the sub-step of the event, counted from the start),
+    ``stall_distance_m``, ``stall_time_s`` (alpha above pi/8); ``path``
     (S, frames + 1, 2) positions at the frame ends (the last at the event).
     """
     programs = np.atleast_2d(np.asarray(programs, dtype=np.float64))
     s = programs.shape[0]
     venv = spec.venv(s)
     spec.reset(venv)
-    b, cfg = venv._batch, venv.config
+    cfg = venv.config
     cmds = _commands(programs, cfg.max_frames + 1)
     out = {k: np.zeros(s) for k in ("speed_mps", "miss_m", "time_s", "stall_distance_m", "stall_time_s")}
     out.update(success=np.zeros(s, bool), outcome=np.full(s, "flying", dtype=object), frames=np.zeros(s, int))
+    out["segment"] = np.zeros(s, int)
     path = np.full((s, cmds.shape[1] + 1, 2), np.nan)
-    path[:, 0] = b.state[:, [S_X, S_Z]]
+    state = venv.sim_state()
+    path[:, 0] = state[:, [S_X, S_Z]]
     live = np.ones(s, bool)
     for n in range(cmds.shape[1]):
-        before = b.state[:, [S_X, S_Z]].copy()
-        alpha0 = b.state[:, S_ALPHA].copy()
+        before, alpha0 = state[:, [S_X, S_Z]], state[:, S_ALPHA]
         _, _, term, trunc, info = venv.step(cmds[:, n])
-        pos = b.state[:, [S_X, S_Z]]
+        state = venv.sim_state()
+        pos = state[:, [S_X, S_Z]]
         path[live, n + 1] = pos[live]
         flown = (
             cmds[:, n]
             if cfg.action_mode == "alpha" and cfg.wing_lag_s == 0
-            else 0.5 * (alpha0 + b.state[:, S_ALPHA])
+            else 0.5 * (alpha0 + state[:, S_ALPHA])
         )
         stalled = live & (flown > ALPHA_STALL_RAD + STALL_TOL_RAD)
         out["stall_distance_m"][stalled] += np.hypot(*(pos - before)[stalled].T)
-        out["stall_time_s"][stalled] += (b.state[:, S_T] - n * cfg.frame_dt_s)[stalled].clip(
-            max=cfg.frame_dt_s
-        )
+        out["stall_time_s"][stalled] += (state[:, S_T] - n * cfg.frame_dt_s)[stalled].clip(max=cfg.frame_dt_s)
         ended = live & (term | trunc)
         if ended.any():
             td = info["touchdown"]
@@ -138,6 +129,8 @@ def replay(spec: EpisodeSpec, programs) -> dict:
             out["success"][ended] = td["success"][ended]
             out["outcome"][ended] = info["outcome"][ended]
             out["frames"][ended] = n + 1
+            sub = (td["time_s"][ended] - n * cfg.frame_dt_s) / (cfg.frame_dt_s / cfg.substeps)
+            out["segment"][ended] = n * cfg.substeps + np.clip(sub.astype(int), 0, cfg.substeps - 1)
             live &= ~ended
         if not live.any():
             break

@@ -1,16 +1,13 @@
-"""The oracle's nonlinear programme: the env's frames as CasADi expressions (multiple shooting).
+"""The oracle's model: the env's frames as CasADi expressions (for multiple shooting).
 
 One frame is the env's frame (:func:`gull_env.envs.kernel._frame_kernel`): ``substeps`` RK4 steps
 of the core's equations (:func:`gull_env.core.physics.rk4_step`, written again here in CasADi
 symbols, operation for operation), alpha sampled at every RK4 stage as the kernel's
 ``_alpha_at`` gives it (held command, first-order wing lag, or integrated rate), the wind held
-over the frame. The decision variables are the state at every frame boundary and one command
-per frame. The paper's C_l, C_d are piecewise linear in alpha (kinks at 0, +-pi/8, +-pi/2):
-the first solve uses a smooth interpolant (softplus corners of width ``eps``), the second
-("polish") fixes each stage's linear piece from the first solution, which is then exact.
-Events: the episode ends in the last sub-step of the last frame (v1: crossing the top plane
-within the perch radius; v0: the closest approach of that sub-step inside the capture radius),
-interpolated as the kernel interpolates; every earlier sub-step point stays clear of all events.
+over the frame. The paper's C_l, C_d are piecewise linear in alpha (kinks at 0, +-pi/8, +-pi/2):
+the smooth frame function rounds the corners (softplus of width ``eps``), the exact one takes
+each stage's linear piece as parameters (:mod:`gull_env.control.oracle_solve` chooses them).
+The NLP and its events: :mod:`gull_env.control.oracle_nlp`.
 """
 
 from __future__ import annotations

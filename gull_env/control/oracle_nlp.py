@@ -1,8 +1,21 @@
-"""The oracle's NLP for one horizon: multiple shooting over the env's frames, events at the last sub-step.
+"""The oracle's nonlinear programme: multiple shooting over the env's frames, the event at a parameter.
 
-Built once per (env scalars, horizon, objective, smooth or exact) and cached in the process; the
-start, the wind of every frame, the buoy, lambda and the exact pieces are parameters, so one
-solver serves every episode of a scenario. See :mod:`gull_env.control.oracle_model`.
+One NLP is built for ``n_frames`` frames and serves an event in any segment (sub-step) of its
+last WINDOW_FRAMES frames: the event's segment, the start, the wind of every frame, the buoy,
+lambda and the exact pieces are parameters or bounds of each solve, so one built solver (cached
+per process) serves every episode and every event of a scenario that falls in its window.
+Frames after the event are flown on, unconstrained (their commands do not matter). The decision
+variables are the state at every frame boundary and one command per frame. See
+:mod:`gull_env.control.oracle_model`.
+
+Constraints of a solve with the event in segment ``m`` (the segment from sub-step point m to
+m + 1): the dynamics; the event on segment m, interpolated as the kernel interpolates (v1: the
+crossing of the top plane inside ``perch_radius_m``; v0: the closest approach inside
+``capture_radius_m``); every earlier sub-step point clear of every event (v1: above the top
+plane; v0: still approaching the top); the frame-boundary states before the event inside the
+region (simple bounds: behind the overshoot line, above the water, below ``z_max_m``, speed
+components below ``v_max_mps``). Rows and bounds of other segments are switched off by infinite
+bounds, so the same solver serves them all.
 """
 
 from __future__ import annotations
@@ -15,20 +28,44 @@ import numpy as np
 
 from .oracle_model import MARGIN_M, STALL_SHARPNESS_RAD, casadi, frame_functions, held, stages_per_frame
 
-__all__ = ["OracleNLP", "nlp_of", "IPOPT_OPTIONS"]
+__all__ = ["OracleNLP", "NLPSettings", "nlp_of", "IPOPT_OPTIONS", "IPOPT_EXACT", "WINDOW_FRAMES"]
 
-#: Ipopt's settings: quiet, exact Hessian, tight tolerance (the replay decides anyway)
+#: Ipopt's settings: quiet, exact Hessian, tolerance 1e-6 (the replay decides anyway)
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
     "print_time": 0,
     "ipopt.max_iter": 150,
-    "ipopt.tol": 1e-9,
-    "ipopt.acceptable_tol": 1e-6,
+    "ipopt.tol": 1e-6,
+    "ipopt.acceptable_tol": 1e-5,
     "ipopt.acceptable_iter": 5,
 }
+#: and for the exact pieces, started near their answer (a neighbour's, the last round's): a small
+#: initial barrier, the start kept where it is (about half the iterations of Ipopt's defaults)
+IPOPT_EXACT = {"ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
 #: weight of the squared change of the command between frames (only to make flat optima unique)
 SMOOTHING_WEIGHT = 1e-5
+#: the event may lie in any sub-step of the last WINDOW_FRAMES frames of a built NLP
+WINDOW_FRAMES = 6
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class NLPSettings:
+    """What of the search's options goes into a built NLP (its cache key)."""
+
+    max_alpha_rate_radps: float | None = None
+    eps_rad: float = 0.03
+    max_iter: int = 150
+    smooth_max_iter: int = 40
+    ipopt: tuple = ()
+
+    @classmethod
+    def of(cls, opts) -> NLPSettings:
+        """The settings of an OracleOptions."""
+        return cls(
+            opts.max_alpha_rate_radps, opts.eps_rad, opts.max_iter, opts.smooth_max_iter, tuple(opts.ipopt)
+        )
 
 
 @dataclass
@@ -36,111 +73,157 @@ class OracleNLP:
     """A built solver and the layout of its variables, parameters and constraints."""
 
     solver: object
+    kp: object
     n_frames: int
     n_state: int
     n_stages: int  # alpha stages per frame
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
+    n_sub: int
+    first_event: int  # the first segment that can hold the event
+    n_rows: dict  # name -> slice of g
+    n_event_rows: int  # rows per candidate event segment
+    lbg: np.ndarray  # every row active (the event rows switched off)
     ubg: np.ndarray
-    alpha_rows: slice  # the rows of g that are the stage alphas (bounded by the pieces when exact)
-    predict: object  # Function (x, p) -> (speed at the event, event time into the last sub-step)
+
+    @property
+    def n_segments(self) -> int:
+        return self.n_frames * self.n_sub
+
+    def segment(self, frames: int, sub: int | None = None) -> int:
+        """The segment of an event in sub-step ``sub`` (default: the last) of frame ``frames`` (1-based)."""
+        return (frames - 1) * self.n_sub + (self.n_sub - 1 if sub is None else sub)
+
+    def serves(self, m: int) -> bool:
+        return self.first_event <= m < self.n_segments
 
     def split(self, xopt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(states (n_state, N+1), commands (N,)) of a solution vector."""
         ns, n = self.n_state, self.n_frames
         return xopt[: ns * (n + 1)].reshape(n + 1, ns).T, xopt[ns * (n + 1) :]
 
+    def params(self, x0, wind, buoy, lam: float, modes: np.ndarray, m: int) -> np.ndarray:
+        """The parameter vector of a solve with the event in segment ``m``."""
+        e = np.zeros(self.n_segments - self.first_event)
+        e[m - self.first_event] = 1.0
+        before = (np.arange(self.n_segments) < m).astype(float)
+        return np.concatenate(
+            [x0[: self.n_state], wind[: self.n_frames].ravel(), buoy, [lam], modes.T.ravel(), e, before]
+        )
 
-def _event_v1(ca, kp, pa, pb, buoy):
-    """(constraints [(expr, lo, hi)], s, point) of perching on the last segment pa -> pb."""
+    def bounds(self, buoy, m: int, u_lo=None, u_hi=None, alpha_lo=None, alpha_hi=None):
+        """(lbx, ubx, lbg, ubg) of a solve with the event in segment ``m``.
+
+        ``u_lo, u_hi``: bounds of the commands (held alpha: the pieces'); ``alpha_lo, alpha_hi``:
+        of the stage alphas (the pieces', else the alpha range).
+        """
+        kp, ns, n = self.kp, self.n_state, self.n_frames
+        lbx, ubx = np.full((n + 1, ns), -INF), np.full((n + 1, ns), INF)
+        k_event = m // self.n_sub  # frames 0 .. k_event are flown; boundaries 1 .. k_event precede it
+        reg = slice(1, k_event + 1)
+        lbx[reg, 0], ubx[reg, 0] = buoy[0] - kp.x_back_m + 0.01, buoy[0] + kp.capture_radius_m - MARGIN_M
+        lbx[reg, 1], ubx[reg, 1] = kp.water_z_m + 0.01, kp.z_max_m - 0.01
+        vm = kp.v_max_mps - 0.01
+        lbx[reg, 2], ubx[reg, 2] = (0.0 if kp.somersault_terminates > 0 else -vm), vm
+        lbx[reg, 3], ubx[reg, 3] = -vm, vm
+        if ns == 5:  # the wing angle stays in its range
+            lbx[:, 4], ubx[:, 4] = kp.alpha_low_rad, kp.alpha_high_rad
+        lbx[0], ubx[0] = -INF, INF  # the start is an equality row
+        ul = np.full(n, float(kp.action_low)) if u_lo is None else np.maximum(u_lo, kp.action_low)
+        uh = np.full(n, float(kp.action_high)) if u_hi is None else np.minimum(u_hi, kp.action_high)
+        lbx, ubx = np.concatenate([lbx.ravel(), ul]), np.concatenate([ubx.ravel(), uh])
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if "alpha" in self.n_rows and alpha_lo is not None:
+            lbg[self.n_rows["alpha"]], ubg[self.n_rows["alpha"]] = alpha_lo, alpha_hi
+        path = self.n_rows["path"]  # one row per sub-step point 1 .. n_segments - 1 (views)
+        off = np.arange(1, self.n_segments) > m
+        lbg[path][off], ubg[path][off] = -INF, INF
+        ev = self.n_rows["event"]  # n_event_rows per candidate segment
+        lo, hi = lbg[ev].reshape(-1, self.n_event_rows), ubg[ev].reshape(-1, self.n_event_rows)
+        off = np.arange(lo.shape[0]) != m - self.first_event
+        lo[off], hi[off] = -INF, INF
+        return lbx, ubx, lbg, ubg
+
+
+def _event_v1(ca, kp, pa, pb, buoy, off):
+    """(rows [(expr, lo, hi)], s) of perching on the segment pa -> pb (``off`` 1: not this segment)."""
     za, zb, top = pa[1], pb[1], buoy[1]
-    s = (za - top) / (za - zb)
-    x_ev = pa[0] + s * (pb[0] - pa[0])
-    cons = [
-        (za - top, 1e-7, math.inf),
-        (zb - top, -math.inf, -1e-7),
-        (x_ev - buoy[0], -(kp.perch_radius_m - MARGIN_M), kp.perch_radius_m - MARGIN_M),
+    dz = za - zb
+    s = (za - top) / (dz + off)  # exact when on; finite when off
+    r = kp.perch_radius_m - MARGIN_M
+    rel = (pa[0] - buoy[0]) * dz + (za - top) * (pb[0] - pa[0])  # (x_event - x_top) * dz
+    rows = [
+        (za - top, 1e-7, INF),
+        (zb - top, -INF, -1e-7),
+        (rel - r * dz, -INF, 0.0),  # |x_event - x_top| <= r, as dz > 0
+        (rel + r * dz, 0.0, INF),
     ]
-    return cons, s
+    return rows, s
 
 
-def _event_v0(ca, kp, pa, pb, buoy):
-    """(constraints, s) of landing at the closest approach of the last segment pa -> pb."""
+def _event_v0(ca, kp, pa, pb, buoy, off):
+    """(rows, s) of landing at the closest approach on the segment pa -> pb."""
     qa = ca.vertcat(pa[0] - buoy[0], pa[1] - buoy[1])
     d = ca.vertcat(pb[0] - pa[0], pb[1] - pa[1])
     seg2 = ca.dot(d, d)
-    s = -ca.dot(qa, d) / seg2
+    s = -ca.dot(qa, d) / (seg2 + off)
     q = qa + s * d
     r = kp.capture_radius_m - MARGIN_M
-    cons = [
-        (ca.dot(qa, d), -math.inf, 0.0),  # s >= 0
-        (ca.dot(qa + d, d) - 0.02 * seg2, 0.0, math.inf),  # s <= 0.98: the approach turns in this segment
+    rows = [
+        (ca.dot(qa, d), -INF, 0.0),  # s >= 0
+        (ca.dot(qa + d, d) - 0.02 * seg2, 0.0, INF),  # s <= 0.98: the approach turns in this segment
         (ca.dot(q, q), 0.0, r * r),
     ]
-    return cons, s
+    return rows, s
 
 
-def _path(ca, kp, pts, buoy, objective):
-    """Constraints on every sub-step point before the event: no earlier event, inside the region."""
-    cons = []
-    v_max = kp.v_max_mps - 0.01
-    for i, p in enumerate(pts[1:-1], start=1):
-        cons += [
-            (p[0] - buoy[0], -(kp.x_back_m - 0.01), kp.capture_radius_m - MARGIN_M),
-            (p[1], kp.water_z_m + 0.01, kp.z_max_m - 0.01),
-            (p[2] * p[2] + p[3] * p[3], 0.0, v_max * v_max),
-        ]
-        if kp.rules > 0:  # v1: above the top plane until the last segment (the body is below it)
-            cons.append((p[1] - buoy[1], 1e-6, math.inf))
-        else:  # v0: still approaching the buoy top at the end of every earlier segment
-            prev = pts[i - 1]
-            cons.append(
-                ((p[0] - buoy[0]) * (p[0] - prev[0]) + (p[1] - buoy[1]) * (p[1] - prev[1]), -math.inf, 0.0)
-            )
-        if kp.somersault_terminates > 0:
-            cons.append((p[2], 0.0, math.inf))
-    return cons
+def _clear(kp, pts, buoy, i):
+    """The row that keeps sub-step point i (the end of segment i - 1) clear of every event."""
+    p = pts[i]
+    if kp.rules > 0:  # v1: above the top plane until the event's segment (the body is below it)
+        return p[1] - buoy[1], 1e-6, INF
+    prev = pts[i - 1]  # v0: still approaching the buoy top at the end of the segment
+    return (p[0] - buoy[0]) * (p[0] - prev[0]) + (p[1] - buoy[1]) * (p[1] - prev[1]), -INF, 0.0
 
 
-def _stall_terms(ca, kp, pts, seg_alphas, s_last):
-    """(distance [m], time [s]) flown with alpha above the stall angle (a sigmoid of alpha) to the event."""
-    h = kp.frame_dt_s / int(kp.substeps)
-    dist, time = 0, 0
-    n = len(pts) - 1
-    for i in range(n):
-        a, b = pts[i], pts[i + 1]
-        on = 0.5 * (1.0 + ca.tanh((seg_alphas[i] - kp.alpha_stall_rad) / STALL_SHARPNESS_RAD))
-        frac = s_last if i == n - 1 else 1.0
-        length = ca.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + 1e-12)
-        dist += on * length * frac
-        time += on * h * frac
-    return dist, time
+def _stall_term(ca, kp, a, b, alpha):
+    on = 0.5 * (1.0 + ca.tanh((alpha - kp.alpha_stall_rad) / STALL_SHARPNESS_RAD))
+    return on * ca.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + 1e-12), on
 
 
-def _objective(ca, kp, objective, speed2, s, stall, lam):
-    dist, time = stall
+def _objective(kp, objective, speed2, time_s, dist, stall_t, lam, ca):
     if objective == "min_speed":
         return speed2
     if objective == "stall_distance":
         return dist
     if objective == "stall_time":
-        return time
+        return stall_t
     if objective == "time":
-        return s * kp.frame_dt_s / int(kp.substeps)
+        return time_s
     return ca.sqrt(speed2 + 1e-9) + lam * dist  # weighted
 
 
-@functools.lru_cache(maxsize=64)
-def nlp_of(kp, n_frames: int, objective: str, exact: bool, eps: float, options) -> OracleNLP:
-    """The NLP of a landing at the last sub-step of frame ``n_frames`` (``options``: OracleOptions)."""
+def _solver_options(settings: NLPSettings, exact: bool) -> dict:
+    extra = IPOPT_EXACT if exact else {}
+    max_iter = settings.max_iter if exact else settings.smooth_max_iter
+    return {**IPOPT_OPTIONS, **extra, "ipopt.max_iter": max_iter, **dict(settings.ipopt)}
+
+
+@functools.lru_cache(maxsize=32)
+def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings) -> OracleNLP:
+    """The NLP of ``n_frames`` frames, the event in any segment of its last WINDOW_FRAMES frames.
+
+    ``exact``: the coefficients on the linear pieces given as parameters (else the smoothed model).
+    """
     ca = casadi()
-    frame = frame_functions(kp, eps)[1 if exact else 0]
-    ns, n_st, n = 4 if held(kp) else 5, stages_per_frame(kp), n_frames
+    frame = frame_functions(kp, settings.eps_rad)[1 if exact else 0]
+    ns, n_st, n, sub = 4 if held(kp) else 5, stages_per_frame(kp), n_frames, int(kp.substeps)
+    h = kp.frame_dt_s / sub
+    n_seg = n * sub
+    first = max(n - WINDOW_FRAMES, 0) * sub
     X, U = ca.SX.sym("X", ns, n + 1), ca.SX.sym("U", n)
     x0, W, buoy = ca.SX.sym("x0", ns), ca.SX.sym("W", 2, n), ca.SX.sym("b", 2)
     lam, modes = ca.SX.sym("lam"), ca.SX.sym("modes", 4, n_st * n)
-    g, lbg, ubg = [X[:, 0] - x0], [0.0] * ns, [0.0] * ns
+    e, before = ca.SX.sym("e", n_seg - first), ca.SX.sym("before", n_seg)
+    g, lbg, ubg, rows = [X[:, 0] - x0], [0.0] * ns, [0.0] * ns, {}
     pts, alphas, seg_alphas = [X[:4, 0]], [], []
     for k in range(n):
         a0 = X[4, k] if ns == 5 else 0.0
@@ -151,51 +234,52 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, eps: float, options) 
         ubg += [0.0] * ns
         pts += [points[:, j] for j in range(1, points.shape[1])]
         alphas.append(st)
-        sub = int(kp.substeps)
         seg_alphas += [st[0]] * sub if held(kp) else [st[3 * j] for j in range(sub)]
-    i_alpha = sum(ns for _ in range(n + 1))
-    g.append(ca.vertcat(*alphas))
-    lbg += [kp.alpha_low_rad] * (n * n_st)
-    ubg += [kp.alpha_high_rad] * (n * n_st)
-    pa, pb = pts[-2], pts[-1]
-    cons, s = (_event_v1 if kp.rules > 0 else _event_v0)(ca, kp, pa, pb, buoy)
-    cons += _path(ca, kp, pts, buoy, objective)
-    vx, vz = pa[2] + s * (pb[2] - pa[2]), pa[3] + s * (pb[3] - pa[3])
-    speed2 = vx * vx + vz * vz
+    rows["dynamics"] = slice(0, len(lbg))
+
+    def add(name, items):
+        start = len(lbg)
+        for expr, lo, hi in items:
+            g.append(expr)
+            lbg.append(lo)
+            ubg.append(hi)
+        rows[name] = slice(start, len(lbg))
+
+    if ns == 5:  # the stage alphas (bounded by the pieces when exact)
+        add("alpha", [(a, kp.alpha_low_rad, kp.alpha_high_rad) for a in ca.vertsplit(ca.vertcat(*alphas))])
+    add("path", [_clear(kp, pts, buoy, i) for i in range(1, n_seg)])
+    event = _event_v1 if kp.rules > 0 else _event_v0
+    ev_rows, speed2, time_s, dist, stall_t = [], 0, 0, 0, 0
+    for i in range(n_seg):
+        term, on = _stall_term(ca, kp, pts[i], pts[i + 1], seg_alphas[i])
+        dist += before[i] * term
+        stall_t += before[i] * on * h
+        if i < first:
+            continue
+        pa, pb, w = pts[i], pts[i + 1], e[i - first]
+        cons, s = event(ca, kp, pa, pb, buoy, 1.0 - w)
+        ev_rows += cons
+        vx, vz = pa[2] + s * (pb[2] - pa[2]), pa[3] + s * (pb[3] - pa[3])
+        speed2 += w * (vx * vx + vz * vz)
+        time_s += w * s * h
+        dist += w * term * s
+        stall_t += w * on * h * s
+    add("event", ev_rows)
+    extra = []
     if objective != "min_speed":
         safe = kp.safe_speed_mps - 1e-3
-        cons.append((speed2, 0.0, safe * safe))
-    if options.max_alpha_rate_radps is not None and ns == 4:
-        step = options.max_alpha_rate_radps * kp.frame_dt_s
-        cons += [(U[k + 1] - U[k], -step, step) for k in range(n - 1)]
-    for expr, lo, hi in cons:
-        g.append(expr)
-        lbg.append(lo)
-        ubg.append(hi)
-    f = _objective(ca, kp, objective, speed2, s, _stall_terms(ca, kp, pts, seg_alphas, s), lam)
+        extra.append((speed2, 0.0, safe * safe))
+    if settings.max_alpha_rate_radps is not None and ns == 4:
+        step = settings.max_alpha_rate_radps * kp.frame_dt_s
+        extra += [(U[k + 1] - U[k], -step, step) for k in range(n - 1)]
+    add("extra", extra)
+    f = _objective(kp, objective, speed2, time_s, dist, stall_t, lam, ca)
     f += SMOOTHING_WEIGHT * ca.sumsqr(U[1:] - U[:-1])
     xv = ca.vertcat(ca.vec(X), U)
-    p = ca.vertcat(x0, ca.vec(W), buoy, lam, ca.vec(modes))
+    p = ca.vertcat(x0, ca.vec(W), buoy, lam, ca.vec(modes), e, before)
     solver = ca.nlpsol(
-        "oracle",
-        "ipopt",
-        {"x": xv, "p": p, "f": f, "g": ca.vertcat(*g)},
-        {**IPOPT_OPTIONS, "ipopt.max_iter": options.max_iter},
+        "oracle", "ipopt", {"x": xv, "p": p, "f": f, "g": ca.vertcat(*g)}, _solver_options(settings, exact)
     )
-    lbx, ubx = np.full(xv.shape[0], -np.inf), np.full(xv.shape[0], np.inf)
-    lbx[ns * (n + 1) :], ubx[ns * (n + 1) :] = kp.action_low, kp.action_high
-    if ns == 5:  # the wing angle stays in its range
-        lbx[4 : ns * (n + 1) : ns], ubx[4 : ns * (n + 1) : ns] = kp.alpha_low_rad, kp.alpha_high_rad
-    predict = ca.Function("predict", [xv, p], [ca.sqrt(speed2), s])
     return OracleNLP(
-        solver,
-        n,
-        ns,
-        n_st,
-        lbx,
-        ubx,
-        np.array(lbg),
-        np.array(ubg),
-        slice(i_alpha, i_alpha + n * n_st),
-        predict,
+        solver, kp, n, ns, n_st, sub, first, rows, 4 if kp.rules > 0 else 3, np.array(lbg), np.array(ubg)
     )

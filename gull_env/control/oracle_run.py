@@ -78,8 +78,14 @@ def run_oracle(
     warm_by_seed: dict | None = None,
     workers: int | None = None,
     progress: bool = True,
+    scheduler=None,
 ) -> dict:
-    """oracle.json's content for the first ``episodes`` episodes of ``sc``, on ``workers`` processes."""
+    """oracle.json's content for the first ``episodes`` episodes of ``sc``, on ``workers`` processes.
+
+    ``scheduler`` (``local:N``, ``tcp://host:port`` or a ``distributed.Client``): one Dask task per
+    episode instead (:func:`gull_env.scale.engine.map_chunks`, the ``[cluster]`` extra), results in
+    episode order; ``workers`` is then unused.
+    """
     from tqdm.auto import tqdm
 
     check_objective(objective, lam)
@@ -89,7 +95,12 @@ def run_oracle(
     workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
     bar = tqdm(total=len(jobs), desc=f"oracle ({sc.name}, {objective})", unit="episode", disable=not progress)
     rows = []
-    if workers <= 1:
+    if scheduler is not None:
+        from ..scale.engine import map_chunks
+
+        bar.close()
+        rows = map_chunks(_solve_one, jobs, scheduler, progress=progress)
+    elif workers <= 1:
         for job in jobs:
             rows.append(_solve_one(job))
             bar.update()

@@ -117,6 +117,29 @@ def model_actions(algo: str, n_obs: int = 64, seed: int = 0) -> str:
     return _digest(act)
 
 
+def model_action_values(algo: str, n_obs: int = 64, seed: int = 0) -> list[float]:
+    """The actions of :func:`model_actions` themselves (float32 values as floats).
+
+    The digest is bit for bit, and PyTorch's float32 kernels round differently on different
+    CPUs (AVX-512 against AVX2): on another machine the values are compared with a tolerance.
+    """
+    from agents.loading import load_agent
+
+    rng = np.random.default_rng(seed)
+    obs = np.column_stack(
+        [
+            rng.uniform(-6, 0.2, n_obs),
+            rng.uniform(-1, 1, n_obs),
+            rng.uniform(2, 7, n_obs),
+            rng.uniform(-3, 1, n_obs),
+            rng.uniform(0, 1.5, n_obs),
+            rng.uniform(1.0, 3.0, n_obs),
+        ]
+    ).astype(np.float32)
+    act, _ = load_agent(algo).predict(obs, deterministic=True)
+    return [float(a) for a in np.asarray(act).ravel()]
+
+
 def sweep_result() -> dict:
     import gull_env
 

@@ -28,8 +28,10 @@ def test_parallel_vector_env_steps_are_bit_identical():
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_committed_models_give_the_same_actions_on_fixed_observations(algo):
-    # the wrapper names stored in the model JSONs must still resolve, or the actions change
-    assert pins.model_actions(algo) == RECORDED["model_actions"][algo]
+    # the wrapper names stored in the model JSONs must still resolve, or the actions change;
+    # PyTorch's float32 kernels round differently on other CPUs, so the values, to 1e-5
+    actions = pins.model_action_values(algo)
+    np.testing.assert_allclose(actions, RECORDED["model_action_values"][algo], rtol=1e-5, atol=1e-6)
 
 
 def test_sweep_fit_patterns_and_counts_are_unchanged():

@@ -45,6 +45,9 @@ V1_GUST_MPS = 3.02
 V1_GUST_RATE_MPS2 = 12.0
 V1_FINAL_PATH_DEG = -66.0
 
+#: numpy and libm may round the last bit otherwise on another CPU (AVX2 against AVX-512)
+CROSS_CPU_RTOL = 1e-14
+
 
 needs_v2 = pytest.mark.skipif(
     not REFERENCE_TRUTH_PATH.exists(),
@@ -123,8 +126,8 @@ def test_start_and_landing_within_5_cm_of_v1(flight, v1, truth):
 def test_shipped_csv_is_the_generator_default_truth(flight, truth):
     assert truth == TruthChoicesV2Paper()
     again = reconstruct_reference_flight_v2(truth)
-    for c in ("t", "x", "z", "theta", "phi", "alpha"):
-        np.testing.assert_array_equal(getattr(again, c), getattr(flight, c))
+    for c in ("t", "x", "z", "theta", "phi", "alpha"):  # to the last bits, which libm may round otherwise
+        np.testing.assert_allclose(getattr(again, c), getattr(flight, c), rtol=CROSS_CPU_RTOL, atol=1e-15)
 
 
 # ---- the truth as data (on a draft written the way the generator writes it) ------------------
@@ -184,7 +187,14 @@ def test_v1_copy_is_the_shipped_flight_byte_for_byte():
 
 def test_v1_file_is_the_v1_generator_output_byte_for_byte(tmp_path):
     path = save_flight(tmp_path / "v1.csv", reconstruct_reference_flight(TruthChoices()))
-    assert path.read_bytes() == REFERENCE_FLIGHT_V1_PATH.read_bytes()
+    if path.read_bytes() == REFERENCE_FLIGHT_V1_PATH.read_bytes():
+        return  # byte for byte (on the machine that wrote it)
+    new, old = path.read_text().splitlines(), REFERENCE_FLIGHT_V1_PATH.read_text().splitlines()
+    assert len(new) == len(old)
+    for a, b in zip(new, old, strict=True):  # elsewhere: the same text, numbers to the last bits libm rounds
+        if a != b:
+            x, y = np.array(a.split(","), float), np.array(b.split(","), float)
+            np.testing.assert_allclose(x, y, rtol=CROSS_CPU_RTOL, atol=1e-15)
 
 
 def test_v0_defaults_are_v1_frames_bit_for_bit(v1):

@@ -23,7 +23,8 @@ def _first_step_vz(root: Path) -> float:
         capture_output=True,
         text=True,
         check=True,
-        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "HOME": str(root)},
+        # the compiled tier from the first step (the plain-Python tier reads the edited source anyway)
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "HOME": str(root), "GULL_TIERED": "0"},
     )
     return float(out.stdout.strip().splitlines()[-1])
 
@@ -59,7 +60,7 @@ _NO_LOCATOR = (
 
 
 def _read_only_run(root: Path, how: str) -> subprocess.CompletedProcess:
-    env = {"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "HOME": str(root)}
+    env = {"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "HOME": str(root), "GULL_TIERED": "0"}
     if how == "patched":  # every cache directory numba tries is unwritable
         return subprocess.run(
             [sys.executable, "-c", _NO_LOCATOR + STEP], cwd=root, capture_output=True, text=True, env=env

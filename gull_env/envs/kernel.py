@@ -20,6 +20,7 @@ import numpy as np
 from ..core.coefficients import coefficients_kernel
 from ..core.jit import njit
 from ..core.physics import rk4_step
+from ..core.tiered import Tiered
 from .events import crossing, perch_or_strike
 from .layout import (
     DITCHED,
@@ -220,7 +221,7 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
         xb, zb = buoy[i, 0], buoy[i, 1]
         wx, wz = wind[i, 0], wind[i, 1]
         cmd = min(max(action[i], p.action_low), p.action_high)
-        d_start = math.sqrt((x - xb) ** 2 + (z - zb) ** 2)
+        d_start = math.sqrt((x - xb) * (x - xb) + (z - zb) * (z - zb))  # products, not ** (see below)
         size = abs(x) + abs(z) + abs(vx) + abs(vz) + abs(a0) + abs(t) + abs(xb) + abs(zb) + abs(wx) + abs(wz)
         finite = size + abs(cmd) <= OBS_MAX  # one test for all: NaN and inf fail it
         code = FLYING if finite else DIVERGED
@@ -317,7 +318,7 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
                 code = TIME_LIMIT
         state[i, S_X], state[i, S_Z], state[i, S_VX], state[i, S_VZ] = ex, ez, evx, evz
         state[i, S_ALPHA], state[i, S_T] = ea, et
-        miss = math.sqrt((ex - xb) ** 2 + (ez - zb) ** 2)
+        miss = math.sqrt((ex - xb) * (ex - xb) + (ez - zb) * (ez - zb))
         speed = math.sqrt(evx * evx + evz * evz)
         outcome[i] = code
         if code == FLYING:  # no end event: the row stays 0, as a vector env's info has it
@@ -351,7 +352,9 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
             else 0.0
         )
         terms[i, R_STALL] = -weights[R_STALL] * stall_time
-        terms[i, R_EFFORT] = -weights[R_EFFORT] * (ea - a0) ** 2
+        # squares as products: numba compiles ``d ** 2`` as d * d, numpy's ``**`` on a float64
+        # calls pow, and the interpreted kernel (gull_env.core.tiered) must give the same bits
+        terms[i, R_EFFORT] = -weights[R_EFFORT] * ((ea - a0) * (ea - a0))
         r = 0.0
         for m in range(terms.shape[1]):
             r += terms[i, m]
@@ -390,5 +393,7 @@ def write_obs(state, buoy, wind, p, i, obs):
 
 
 #: the kernel; it releases the GIL so that row ranges of a large batch run on several threads
-#: (gull_env.core.threads), which wait without spinning when the machine is busy
-frame_kernel = njit(cache=True, nogil=True)(_frame_kernel)
+#: (gull_env.core.threads), which wait without spinning when the machine is busy. Both entry points
+#: answer as plain Python while they compile in the background (gull_env.core.tiered)
+frame_kernel = Tiered(njit(cache=True, nogil=True)(_frame_kernel), record_args=(4,))
+write_obs_rows = Tiered(write_obs_rows, record_args=(3,), rows_of=lambda args: len(args[4]))

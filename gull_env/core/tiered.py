@@ -1,0 +1,137 @@
+"""Kernels that answer at once: plain Python while their machine code is being made.
+
+A numba kernel's first call in a new process compiles it (the frame kernel: 1.5-3 s, see
+docs/benchmarks.md) or loads it from the cache, and the caller waits. A :class:`Tiered` kernel
+starts that work in a background thread on its first call instead and, until the thread is
+done, runs the *same source* as plain Python, its jitted callees too, for calls of at most
+``max_rows`` rows (about 0.5 ms a row); a larger call waits for the thread. From then on every
+call is the compiled one.
+
+The two tiers give the same bits: the kernels use only operations that CPython and numba round
+alike (IEEE-754 double arithmetic, ``math``'s libm functions, comparisons), with squares written
+as products, since numpy's ``**`` on a float64 scalar calls pow where numba multiplies.
+``tests/test_tiered.py`` checks it on episodes of every kind, so an episode that switches tier
+part way is the episode it would have been.
+
+``GULL_TIERED=0`` turns it off (the first call compiles, numba's own behaviour). Before a fork
+the background compiles are waited for, so that a child process (multiprocessing, Dask's
+workers) never inherits numba's compiler lock half-taken; at exit Python waits for them too, so
+the compile cache is still written.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import types
+import weakref
+
+import numba
+import numpy as np
+
+__all__ = ["Tiered", "interpreted", "enabled", "wait_all"]
+
+_live: weakref.WeakSet = weakref.WeakSet()
+
+
+def enabled() -> bool:
+    """False when ``GULL_TIERED`` is 0 / false / no / off (read at each first call)."""
+    return os.environ.get("GULL_TIERED", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def _is_dispatcher(obj) -> bool:
+    return isinstance(obj, numba.core.dispatcher.Dispatcher)
+
+
+def interpreted(fn, _memo: dict | None = None):
+    """``fn`` (a numba dispatcher, or a function) as plain Python, every jitted callee as plain Python too."""
+    memo = {} if _memo is None else _memo
+    py = getattr(fn, "py_func", fn)
+    if py in memo:
+        return memo[py]
+    scope = dict(py.__globals__)  # a copy: the module's own names stay the dispatchers
+    out = types.FunctionType(py.__code__, scope, py.__name__, py.__defaults__, py.__closure__)
+    memo[py] = out
+    for name in py.__code__.co_names:
+        if _is_dispatcher(scope.get(name)):
+            scope[name] = interpreted(scope[name], memo)
+    return out
+
+
+class Tiered:
+    """A numba dispatcher called through two tiers (see the module docstring).
+
+    ``record_args``: positions of 1-element record arrays that the kernel reads as
+    ``params[0].field`` (numba's record access; plain Python needs a recarray view).
+    ``rows_of(args)``: the work of a call in rows (default: the length of the first argument).
+    """
+
+    def __init__(self, dispatcher, record_args=(), max_rows: int = 64, rows_of=None):
+        self.dispatcher = dispatcher
+        self.py_func = dispatcher.py_func
+        self.__doc__ = dispatcher.__doc__
+        self.__name__ = getattr(dispatcher, "__name__", "kernel")
+        self.record_args = tuple(record_args)
+        self.max_rows = int(max_rows)
+        self.rows_of = rows_of or (lambda args: len(args[0]))
+        self.interpreted_calls = 0  # calls answered by the plain-Python tier (for tests and benchmarks)
+        self._plain = None
+        self._thread: threading.Thread | None = None
+        self._ready = False
+        self._lock = threading.Lock()
+
+    def __call__(self, *args):
+        if self._ready:
+            return self.dispatcher(*args)
+        return self._early_call(args)
+
+    @property
+    def compiled(self) -> bool:
+        """True once every call goes to the compiled kernel."""
+        return self._ready
+
+    def _early_call(self, args):
+        if not enabled():
+            self._ready = True
+            return self.dispatcher(*args)
+        with self._lock:
+            if self._thread is None:
+                signature = tuple(numba.typeof(a) for a in args)
+                self._plain = interpreted(self.dispatcher)
+                self._thread = threading.Thread(
+                    target=self._compile, args=(signature,), name=f"gull-compile-{self.__name__}"
+                )
+                _live.add(self)
+                self._thread.start()
+        if self._ready or self.rows_of(args) > self.max_rows:
+            self.wait()
+            return self.dispatcher(*args)
+        self.interpreted_calls += 1
+        args = list(args)
+        for i in self.record_args:
+            args[i] = args[i].view(np.recarray)
+        return self._plain(*args)
+
+    def _compile(self, signature) -> None:
+        try:
+            self.dispatcher.compile(signature)
+        except Exception:  # noqa: BLE001 - the compiled call raises it again, in the caller's thread
+            pass
+        finally:
+            self._ready = True
+
+    def wait(self) -> None:
+        """Wait for the background compile, if one is running."""
+        thread = self._thread
+        if thread is not None and thread is not threading.current_thread():
+            thread.join()
+
+
+def wait_all() -> None:
+    """Wait for every background compile of this process."""
+    for kernel in list(_live):
+        kernel.wait()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(before=wait_all)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import gull_env.core.tiered as tiered_module
 import gull_env.envs.batch as batch_module
 from gull_env.core.tiered import Tiered, interpreted
 from gull_env.envs import kernel
@@ -80,7 +81,8 @@ def test_the_plain_python_tier_gives_the_compiled_bits(case, monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
-def test_a_large_call_waits_for_the_compiled_kernel():
+@pytest.mark.parametrize("why", ["a large call", "the plain-Python budget spent"])
+def test_a_call_waits_for_the_compiled_kernel_after(why):
     calls = []
 
     class Fake:  # a dispatcher whose compile is recorded; its plain tier must not run
@@ -94,7 +96,11 @@ def test_a_large_call_waits_for_the_compiled_kernel():
             calls.append("compiled")
 
     t = Tiered(Fake(), max_rows=4)
-    t._early_call((np.zeros(10),))  # 10 rows > 4: waits for the compile, then the compiled call
+    if why == "a large call":
+        t._early_call((np.zeros(10),))  # 10 rows > 4: waits for the compile, then the compiled call
+    else:
+        t.plain_s = tiered_module.PLAIN_BUDGET_S
+        t._early_call((np.zeros(2),))
     assert calls == ["compile", "compiled"] and t.compiled and t.interpreted_calls == 0
 
 

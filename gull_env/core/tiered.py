@@ -4,8 +4,11 @@ A numba kernel's first call in a new process compiles it (the frame kernel: 1.5-
 docs/benchmarks.md) or loads it from the cache, and the caller waits. A :class:`Tiered` kernel
 starts that work in a background thread on its first call instead and, until the thread is
 done, runs the *same source* as plain Python, its jitted callees too, for calls of at most
-``max_rows`` rows (about 0.5 ms a row); a larger call waits for the thread. From then on every
-call is the compiled one.
+``max_rows`` rows (about 0.3 ms a row) and for at most PLAIN_BUDGET_S of plain-Python time in
+all; a larger call, or any call after that, waits for the thread. From then on every call is the
+compiled one. So the first steps of an env in a new process answer at once (an interactive
+session, a test), and a long loop loses little: the plain-Python calls hold the GIL that the
+compile needs too, which is why they are limited.
 
 The two tiers give the same bits: the kernels use only operations that CPython and numba round
 alike (IEEE-754 double arithmetic, ``math``'s libm functions, comparisons), with squares written
@@ -23,15 +26,20 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 import types
 import weakref
 
 import numba
 import numpy as np
 
-__all__ = ["Tiered", "interpreted", "enabled", "wait_all"]
+__all__ = ["Tiered", "tiered", "interpreted", "enabled", "wait_all"]
 
 _live: weakref.WeakSet = weakref.WeakSet()
+#: plain-Python time [s] a kernel may spend while it compiles; then its callers wait for the compile
+#: (plain-Python calls hold the GIL, which the compile needs too: a loop of them without this limit
+#: delayed the frame kernel's compile from 5 s to 30-40 s)
+PLAIN_BUDGET_S = 0.1
 
 
 def enabled() -> bool:
@@ -75,6 +83,7 @@ class Tiered:
         self.max_rows = int(max_rows)
         self.rows_of = rows_of or (lambda args: len(args[0]))
         self.interpreted_calls = 0  # calls answered by the plain-Python tier (for tests and benchmarks)
+        self.plain_s = 0.0  # and their time [s]
         self._plain = None
         self._thread: threading.Thread | None = None
         self._ready = False
@@ -103,14 +112,18 @@ class Tiered:
                 )
                 _live.add(self)
                 self._thread.start()
-        if self._ready or self.rows_of(args) > self.max_rows:
+        if self._ready or self.rows_of(args) > self.max_rows or self.plain_s >= PLAIN_BUDGET_S:
             self.wait()
             return self.dispatcher(*args)
         self.interpreted_calls += 1
         args = list(args)
         for i in self.record_args:
             args[i] = args[i].view(np.recarray)
-        return self._plain(*args)
+        t = time.perf_counter()
+        try:
+            return self._plain(*args)
+        finally:
+            self.plain_s += time.perf_counter() - t
 
     def _compile(self, signature) -> None:
         try:
@@ -125,6 +138,11 @@ class Tiered:
         thread = self._thread
         if thread is not None and thread is not threading.current_thread():
             thread.join()
+
+
+def tiered(kernel, **options):
+    """``Tiered(kernel, **options)``, or ``kernel`` itself if it is no numba dispatcher (NUMBA_DISABLE_JIT)"""
+    return Tiered(kernel, **options) if _is_dispatcher(kernel) else kernel
 
 
 def wait_all() -> None:

@@ -3,7 +3,9 @@
 Each figure runs in a fresh process on a fresh copy of the package (``git archive`` of a
 revision, so no ``__pycache__`` and no numba cache), with ``HOME`` pointed into the copy
 so that no user-wide cache is found either: what a user sees right after ``git clone``.
-The second run of the same command in the same copy gives the warm figure.
+The second run of the same command in the same copy gives the warm figure. The environment is
+passed on, so ``GULL_TIERED=0 python scripts/bench_cold_start.py`` measures without the
+plain-Python tier (gull_env.core.tiered).
 """
 
 from __future__ import annotations
@@ -23,6 +25,13 @@ SNIPPETS = {
     "import_to_first_env_step_s": (
         "import numpy as np, gymnasium as gym, gull_env\n"
         "env = gym.make('GullLanding-v0'); env.reset(seed=0); env.step(np.array([0.4], np.float32))"
+    ),
+    # a long loop right away: what the plain-Python tier costs (GULL_TIERED=0 for the figure without it)
+    "import_to_20000_env_steps_s": (
+        "import numpy as np, gymnasium as gym, gull_env\n"
+        "env = gym.make('GullLanding-v0'); env.reset(seed=0); a = np.array([0.39], np.float32)\n"
+        "for _ in range(20000):\n"
+        "    if any(env.step(a)[2:4]): env.reset()"
     ),
     "import_to_first_vector_step_1024_s": (
         "import numpy as np, gymnasium as gym, gull_env\n"

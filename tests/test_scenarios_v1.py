@@ -3,6 +3,7 @@
 import json
 import math
 import re
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -307,3 +308,20 @@ def test_v1_frames_show_the_buoy_body_the_wind_and_the_outcome():
     assert np.all(end[title] == (20, 130, 40), axis=-1).sum() > 50  # "perched", in green
     env.reset(options={"nominal": True})
     assert not np.all(env.render()[title] == (20, 130, 40), axis=-1).any()  # a new episode has none
+
+
+def test_held_out_files_load_and_share_no_seed_with_training_or_the_built_ins():
+    from agents.scenarios import builtin_scenarios, load_scenario_file
+
+    root = Path(__file__).resolve().parent.parent / "agents" / "held_out"
+    files = sorted(root.glob("*.yml"))
+    assert len(files) >= 2
+    taken = set(range(0, 4 + 8))  # gull train --seed 0-4 and SB3's sub-env seeds seed + i, i < 8
+    for sc in builtin_scenarios("GullLanding-v1").values():
+        taken |= set(range(sc.seed, sc.seed + 1000))  # up to --episodes 1000
+    for path in files:
+        sc = load_scenario_file(path)  # checked against the env: a wrong keyword fails here
+        assert sc.env_id == "GullLanding-v1"
+        seeds = set(range(sc.seed, sc.seed + 1000))
+        assert not seeds & taken, path.name
+        taken |= seeds

@@ -94,35 +94,8 @@ def vector_env_steps(kwargs: dict, n_envs: int = 8, n_steps: int = 400, seed: in
     return _digest(*rows)
 
 
-def model_actions(algo: str, n_obs: int = 64, seed: int = 0) -> str:
-    """Actions of a committed model on fixed raw observations, as float hex strings' digest."""
-    try:
-        from agents.loading import load_agent
-    except ImportError:  # before the split of agents.training
-        from agents.loading import load_agent
-
-    rng = np.random.default_rng(seed)
-    obs = np.column_stack(
-        [
-            rng.uniform(-6, 0.2, n_obs),
-            rng.uniform(-1, 1, n_obs),
-            rng.uniform(2, 7, n_obs),
-            rng.uniform(-3, 1, n_obs),
-            rng.uniform(0, 1.5, n_obs),
-            rng.uniform(1.0, 3.0, n_obs),
-        ]
-    ).astype(np.float32)
-    pol = load_agent(algo)
-    act, _ = pol.predict(obs, deterministic=True)
-    return _digest(act)
-
-
-def model_action_values(algo: str, n_obs: int = 64, seed: int = 0) -> list[float]:
-    """The actions of :func:`model_actions` themselves (float32 values as floats).
-
-    The digest is bit for bit, and PyTorch's float32 kernels round differently on different
-    CPUs (AVX-512 against AVX2): on another machine the values are compared with a tolerance.
-    """
+def _model_actions_array(algo: str, n_obs: int = 64, seed: int = 0) -> np.ndarray:
+    """Actions of a committed model on fixed raw observations."""
     from agents.loading import load_agent
 
     rng = np.random.default_rng(seed)
@@ -137,7 +110,21 @@ def model_action_values(algo: str, n_obs: int = 64, seed: int = 0) -> list[float
         ]
     ).astype(np.float32)
     act, _ = load_agent(algo).predict(obs, deterministic=True)
-    return [float(a) for a in np.asarray(act).ravel()]
+    return act
+
+
+def model_actions(algo: str, n_obs: int = 64, seed: int = 0) -> str:
+    """Actions of a committed model on fixed raw observations, as float hex strings' digest."""
+    return _digest(_model_actions_array(algo, n_obs, seed))
+
+
+def model_action_values(algo: str, n_obs: int = 64, seed: int = 0) -> list[float]:
+    """The actions of :func:`model_actions` themselves (float32 values as floats).
+
+    The digest is bit for bit, and PyTorch's float32 kernels round differently on different
+    CPUs (AVX-512 against AVX2): on another machine the values are compared with a tolerance.
+    """
+    return [float(a) for a in np.asarray(_model_actions_array(algo, n_obs, seed)).ravel()]
 
 
 def sweep_result() -> dict:

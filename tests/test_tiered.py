@@ -11,7 +11,7 @@ import pytest
 
 import gull_env.core.tiered as tiered_module
 import gull_env.envs.batch as batch_module
-from gull_env.core.tiered import Tiered, interpreted
+from gull_env.core.tiered import Tiered
 from gull_env.envs import kernel
 from gull_env.envs.landing_env_v1 import GullLandingV1VectorEnv
 from gull_env.envs.landing_vector_env import GullLandingVectorEnv
@@ -38,23 +38,10 @@ CASES = {
 }
 
 
-def _plain(tiered):
-    """A call of ``tiered``'s plain-Python tier, always."""
-    fn = interpreted(tiered.dispatcher)
-
-    def call(*args):
-        args = list(args)
-        for i in tiered.record_args:
-            args[i] = args[i].view(np.recarray)
-        return fn(*args)
-
-    return call
-
-
 def _episodes(cls, kwargs, plain: bool, monkeypatch, n=24, steps=200, seed=7):
     if plain:
-        monkeypatch.setattr(batch_module, "frame_kernel", _plain(kernel.frame_kernel))
-        monkeypatch.setattr(batch_module, "write_obs_rows", _plain(kernel.write_obs_rows))
+        monkeypatch.setattr(batch_module, "frame_kernel", kernel.frame_kernel.call_plain)
+        monkeypatch.setattr(batch_module, "write_obs_rows", kernel.write_obs_rows.call_plain)
     else:
         monkeypatch.setattr(batch_module, "frame_kernel", kernel.frame_kernel.dispatcher)
         monkeypatch.setattr(batch_module, "write_obs_rows", kernel.write_obs_rows.dispatcher)

@@ -106,7 +106,6 @@ class Tiered:
         with self._lock:
             if self._thread is None:
                 signature = tuple(numba.typeof(a) for a in args)
-                self._plain = interpreted(self.dispatcher)
                 self._thread = threading.Thread(
                     target=self._compile, args=(signature,), name=f"gull-compile-{self.__name__}"
                 )
@@ -116,14 +115,20 @@ class Tiered:
             self.wait()
             return self.dispatcher(*args)
         self.interpreted_calls += 1
+        t = time.perf_counter()
+        try:
+            return self.call_plain(*args)
+        finally:
+            self.plain_s += time.perf_counter() - t
+
+    def call_plain(self, *args):
+        """The plain-Python tier, whatever the compile's state (the early calls; tests compare it)."""
+        if self._plain is None:
+            self._plain = interpreted(self.dispatcher)
         args = list(args)
         for i in self.record_args:
             args[i] = args[i].view(np.recarray)
-        t = time.perf_counter()
-        try:
-            return self._plain(*args)
-        finally:
-            self.plain_s += time.perf_counter() - t
+        return self._plain(*args)
 
     def _compile(self, signature) -> None:
         try:

@@ -131,3 +131,42 @@ def test_a_cold_process_answers_in_plain_python_then_compiled_with_the_same_epis
     assert tiered["compiled"] and numba_only["compiled"]
     assert tiered["rows"] == numba_only["rows"]  # the same episodes, to the bit
     assert tiered["child"] == numba_only["child"] == 0
+
+
+_NO_JIT = """
+import json, numpy as np, gymnasium as gym
+import gull_env
+from gull_env.envs.landing_vector_env import GullLandingVectorEnv
+out = {}
+for env_id, kw in (("GullLanding-v0", {}), ("GullLanding-v1", {"wind_random_mps": 1.5, "turbulence": "scene"})):
+    env = gym.make(env_id, **kw)
+    obs, _ = env.reset(seed=3)
+    rows = []
+    for k in range(200):
+        obs, r, te, tr, info = env.step(np.array([0.35 + 0.004 * k], np.float32))
+        rows.append([obs.tolist(), r])
+        if te or tr:
+            break
+    out[env_id] = [rows, info["outcome"]]
+venv = GullLandingVectorEnv(num_envs=5)
+obs, _ = venv.reset(seed=1)
+out["vector"] = [venv.step(np.full(5, 0.5))[1].tolist() for _ in range(40)]
+from gull_env.envs import kernel
+from gull_env.core.tiered import Tiered
+print(json.dumps([out, isinstance(kernel.frame_kernel, Tiered)]))
+"""
+
+
+def test_numba_disable_jit_runs_the_envs_as_plain_python_with_the_compiled_episodes():
+    """NUMBA_DISABLE_JIT=1 (numba's debugging switch) runs every kernel as Python: the same episodes."""
+    runs = {}
+    for flag in ("0", "1"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": flag}
+        out = subprocess.run(
+            [sys.executable, "-c", _NO_JIT], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+        )
+        assert out.returncode == 0, out.stderr
+        runs[flag], compiled = json.loads(out.stdout.strip().splitlines()[-1])
+        assert compiled == (flag == "0")  # with the switch, no numba dispatcher behind the kernel
+    assert runs["1"]["GullLanding-v0"][1] != "flying" and runs["1"]["GullLanding-v1"][1] != "flying"
+    assert runs["1"] == runs["0"]

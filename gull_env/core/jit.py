@@ -77,6 +77,8 @@ def njit(fn=None, **options):
     if fn is None:
         return lambda f: njit(f, **options)
     options.pop("cache", None)
+    if numba.config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1: numba hands back the plain function
+        return numba.njit(**options)(fn)
     if os.environ.get("GULL_DISABLE_CACHE", "") not in ("", "0"):  # compile in memory, cache nothing
         return numba.njit(**options)(fn)
     if _CACHE is None:  # pragma: no cover

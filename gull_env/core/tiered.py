@@ -146,8 +146,20 @@ class Tiered:
 
 
 def tiered(kernel, **options):
-    """``Tiered(kernel, **options)``, or ``kernel`` itself if it is no numba dispatcher (NUMBA_DISABLE_JIT)"""
-    return Tiered(kernel, **options) if _is_dispatcher(kernel) else kernel
+    """``Tiered(kernel, **options)``; with NUMBA_DISABLE_JIT=1 (``kernel`` a plain function) the plain tier only."""
+    if _is_dispatcher(kernel):
+        return Tiered(kernel, **options)
+    record_args = tuple(options.get("record_args", ()))
+
+    def plain(*args):
+        args = list(args)
+        for i in record_args:
+            args[i] = args[i].view(np.recarray)
+        return kernel(*args)
+
+    plain.py_func = kernel
+    plain.__doc__, plain.__name__ = kernel.__doc__, kernel.__name__
+    return plain
 
 
 def wait_all() -> None:

@@ -138,7 +138,8 @@ import json, numpy as np, gymnasium as gym
 import gull_env
 from gull_env.envs.landing_vector_env import GullLandingVectorEnv
 out = {}
-for env_id, kw in (("GullLanding-v0", {}), ("GullLanding-v1", {"wind_random_mps": 1.5, "turbulence": "scene"})):
+windy = {"wind_random_mps": 1.5, "turbulence": "scene"}
+for env_id, kw in (("GullLanding-v0", {}), ("GullLanding-v1", windy)):
     env = gym.make(env_id, **kw)
     obs, _ = env.reset(seed=3)
     rows = []

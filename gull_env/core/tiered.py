@@ -146,7 +146,7 @@ class Tiered:
 
 
 def tiered(kernel, **options):
-    """``Tiered(kernel, **options)``; with NUMBA_DISABLE_JIT=1 (``kernel`` a plain function) the plain tier only."""
+    """``Tiered(kernel, **options)``; under NUMBA_DISABLE_JIT=1 (a plain function) the plain tier only."""
     if _is_dispatcher(kernel):
         return Tiered(kernel, **options)
     record_args = tuple(options.get("record_args", ()))

@@ -106,7 +106,8 @@ for name in names:
         line += f"; DE {len(de_ok)}/{len(de)}; DE-only successes {sorted(de_ok - ok)}"
         line += f"; oracle-only {len(ok - de_ok)}"
         speed = {e["seed"]: e["touchdown_speed_mps"] for e in r["episodes"]}
-        slower = {e["seed"]: speed[e["seed"]] - e["speed_mps"] for e in de if e["seed"] in ok & de_ok}
-        slower = {k: round(v, 4) for k, v in slower.items() if v > 0}
-        line += f"; both land: oracle slower than DE in {len(slower)} of {len(ok & de_ok)} {slower}"
+        faster = {e["seed"]: speed[e["seed"]] - e["speed_mps"] for e in de if e["seed"] in ok & de_ok}
+        faster = {k: round(v, 4) for k, v in faster.items() if v > 0}
+        both = len(ok & de_ok)
+        line += f"; both land: oracle's touchdown faster than DE's in {len(faster)} of {both} {faster}"
     print(line, flush=True)

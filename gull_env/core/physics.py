@@ -27,7 +27,16 @@ from .constants import FLIGHT_DURATION_S, SIM_DT_S, TABLE1_V0_MPS
 from .jit import njit
 from .params import GullParams
 
-__all__ = ["accel", "rk4_step", "simulate", "Trajectory", "stage_times", "n_steps_for"]
+__all__ = [
+    "accel",
+    "rk4_step",
+    "rk4_stage_velocity",
+    "rk4_combine",
+    "simulate",
+    "Trajectory",
+    "stage_times",
+    "n_steps_for",
+]
 
 
 @njit(cache=True, inline="always")
@@ -68,15 +77,28 @@ def rk4_step(
     every RK4 stage.
     """
     a1x, a1z = accel(vx, vz, wx_start, wz_start, cl_start, cd_start, k, g)
-    v2x = vx + 0.5 * h * a1x
-    v2z = vz + 0.5 * h * a1z
+    v2x, v2z = rk4_stage_velocity(vx, vz, 0.5 * h, a1x, a1z)
     a2x, a2z = accel(v2x, v2z, wx_mid, wz_mid, cl_mid, cd_mid, k, g)
-    v3x = vx + 0.5 * h * a2x
-    v3z = vz + 0.5 * h * a2z
+    v3x, v3z = rk4_stage_velocity(vx, vz, 0.5 * h, a2x, a2z)
     a3x, a3z = accel(v3x, v3z, wx_mid, wz_mid, cl_mid, cd_mid, k, g)
-    v4x = vx + h * a3x
-    v4z = vz + h * a3z
+    v4x, v4z = rk4_stage_velocity(vx, vz, h, a3x, a3z)
     a4x, a4z = accel(v4x, v4z, wx_end, wz_end, cl_end, cd_end, k, g)
+    return rk4_combine(x, z, vx, vz, h, v2x, v2z, v3x, v3z, v4x, v4z, a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z)
+
+
+@njit(cache=True, inline="always")
+def rk4_stage_velocity(vx, vz, dt, ax, az):
+    """The velocity at an RK4 stage, ``v + dt a`` (``dt``: h/2 for stages 2 and 3, h for stage 4)."""
+    return vx + dt * ax, vz + dt * az
+
+
+@njit(cache=True, inline="always")
+def rk4_combine(x, z, vx, vz, h, v2x, v2z, v3x, v3z, v4x, v4z, a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z):
+    """The state after one RK4 step from its stage velocities and accelerations (see :func:`rk4_step`).
+
+    Split out so that a kernel can run the stages of many trajectories stage by stage
+    (:func:`gull_env.paper.lanes.rk4_lanes`) with the same arithmetic.
+    """
     s = h / 6.0
     return (
         x + s * (vx + 2.0 * v2x + 2.0 * v3x + v4x),

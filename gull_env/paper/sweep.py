@@ -28,8 +28,9 @@ from ..core.constants import ALPHA_STALL_RAD, FLIGHT_DURATION_S, FRAME_DT_S, SIM
 from ..core.flight import Flight, check_flight_duration
 from ..core.jit import njit
 from ..core.params import GullParams
-from ..core.physics import n_steps_for, rk4_step, stage_times
+from ..core.physics import n_steps_for, stage_times
 from ..core.threads import run_ranges
+from .lanes import _LANES, ST_ROWS, rk4_lanes
 
 __all__ = ["sweep", "SweepResult", "PATTERNS", "nearest_x_cost", "classify", "paper_grid"]
 
@@ -39,7 +40,6 @@ PATTERNS = ("falling", "up_and_down", "somersault")
 DT_RANGE_S = (1e-6, FRAME_DT_S)
 #: largest |v0| component [m/s]: faster than any bird (as the env's speed bounds)
 MAX_V0_MPS = 100.0
-_LANES = 8  # trajectories integrated side by side (SIMD lanes + instruction-level parallelism)
 #: LLVM's fast-math flags for the sweep kernel, without "nnan"/"ninf": NaN and inf keep IEEE
 #: semantics. Reassociation lets LLVM interleave the lanes' RK4 stages (about 25 % faster);
 #: J and the end states move by about 1e-14 relative (tests/test_pins.py allows 1e-12).
@@ -150,85 +150,48 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
     _LANES trajectories from ``blk_lo`` to ``blk_hi``; ranges of blocks run on
     threads (:func:`gull_env.core.threads.run_ranges`).
 
-    Parts: per block, (1) the lanes' start state and coefficients into ``st``; (2) the
-    RK4 steps, all lanes at once (the loop LLVM vectorises), tracking min v_x', max
-    v_z and the smallest x' increment, and storing each lane's path; (3) per lane, the
-    pattern, J (on one run when x' never decreases) and the end state.
+    Parts: per block, (1) the lanes' start state and coefficients into ``st`` (rows of
+    ST_ROWS); (2) the RK4 steps of all lanes, stage by stage (:func:`rk4_lanes`), tracking
+    min v_x', max v_z and the smallest x' increment, and storing each lane's path; (3) per
+    lane, the pattern, J (on one run when x' never decreases) and the end state.
     """
+    L = _LANES
     n_steps = (f_l.size - 1) // 2
     n_traj = cls.size
     # path[j, n] = x' and path[L + j, n] = z of lane j after step n: a contiguous row per lane
-    path = np.empty((2 * _LANES, n_steps + 1))
+    path = np.empty((2 * L, n_steps + 1))
     one = np.empty((3, 1), np.int64)  # the single run (start 0, end n_steps, increasing)
     one[0, 0], one[1, 0], one[2, 0] = 0, n_steps, 1
+    st = np.empty((ST_ROWS, L))
     for blk in range(blk_lo, blk_hi):
-        # one array for all lane state, rows of L: x, z, vx, vz, C_l_max, C_d_max,
-        # min v_x', max v_z. Keeping the compute loop free of stores to other
-        # arrays lets LLVM prove no aliasing and vectorise it across lanes.
-        st = np.empty(9 * _LANES)
-        for j in range(_LANES):
-            b = min(blk * _LANES + j, n_traj - 1)
-            st[j], st[_LANES + j], st[2 * _LANES + j], st[3 * _LANES + j] = (
-                state0[0],
-                state0[1],
-                state0[2],
-                state0[3],
-            )
-            st[4 * _LANES + j] = cls[b]
-            st[5 * _LANES + j] = cds[b]
-            st[6 * _LANES + j] = state0[2]
-            st[7 * _LANES + j] = state0[3]
-            st[8 * _LANES + j] = math.inf  # smallest x' increment
+        for j in range(L):
+            b = min(blk * L + j, n_traj - 1)
+            st[0, j], st[1, j], st[2, j], st[3, j] = state0[0], state0[1], state0[2], state0[3]
+            st[4, j] = cls[b]
+            st[5, j] = cds[b]
+            st[6, j] = state0[2]
+            st[7, j] = state0[3]
+            st[8, j] = math.inf
             path[j, 0] = state0[0]
-            path[_LANES + j, 0] = state0[1]
+            path[L + j, 0] = state0[1]
         for n in range(n_steps):
             i = 2 * n
             l0, lm, l1 = f_l[i], f_l[i + 1], f_l[i + 2]
             d0, dm, d1 = f_d[i], f_d[i + 1], f_d[i + 2]
-            for j in range(_LANES):
-                sl = st[4 * _LANES + j]
-                sd = st[5 * _LANES + j]
-                x, z, vx, vz = rk4_step(
-                    st[j],
-                    st[_LANES + j],
-                    st[2 * _LANES + j],
-                    st[3 * _LANES + j],
-                    h,
-                    sl * l0,
-                    sd * d0 + cd0,
-                    sl * lm,
-                    sd * dm + cd0,
-                    sl * l1,
-                    sd * d1 + cd0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    k,
-                    g,
-                )
-                st[j] = x
-                st[_LANES + j] = z
-                st[2 * _LANES + j] = vx
-                st[3 * _LANES + j] = vz
-                st[6 * _LANES + j] = min(st[6 * _LANES + j], vx)
-                st[7 * _LANES + j] = max(st[7 * _LANES + j], vz)
-            for j in range(_LANES):
-                st[8 * _LANES + j] = min(st[8 * _LANES + j], st[j] - path[j, n])
-                path[j, n + 1] = st[j]
-                path[_LANES + j, n + 1] = st[_LANES + j]
-        for j in range(_LANES):
-            b = blk * _LANES + j
+            rk4_lanes(st, h, l0, lm, l1, d0, dm, d1, 0.0, 0.0, 0.0, k, g, cd0)
+            for j in range(L):
+                path[j, n + 1] = st[0, j]
+                path[L + j, n + 1] = st[1, j]
+        for j in range(L):
+            b = blk * L + j
             if b < n_traj:
-                pattern[b] = 2 if st[6 * _LANES + j] < 0.0 else (1 if st[7 * _LANES + j] > 0.0 else 0)
-                if st[8 * _LANES + j] >= 0.0:  # x' never decreases: one run (what _monotone_runs finds)
-                    cost[b] = _cost_over_runs(path[j], path[_LANES + j], xd, zd, one[0], one[1], one[2], 1)
+                pattern[b] = 2 if st[6, j] < 0.0 else (1 if st[7, j] > 0.0 else 0)
+                if st[8, j] >= 0.0:  # x' never decreases: one run (what _monotone_runs finds)
+                    cost[b] = _cost_over_runs(path[j], path[L + j], xd, zd, one[0], one[1], one[2], 1)
                 else:
-                    cost[b] = nearest_x_cost(path[j], path[_LANES + j], xd, zd)
+                    cost[b] = nearest_x_cost(path[j], path[L + j], xd, zd)
                 for c in range(4):
-                    final[b, c] = st[c * _LANES + j]
+                    final[b, c] = st[c, j]
 
 
 @dataclass(frozen=True)
@@ -370,9 +333,8 @@ def sweep(
         cost,
         final,
     )
-    run_ranges(
-        lambda lo, hi: _sweep_kernel(*args, lo, hi), (cls.size + _LANES - 1) // _LANES, min_rows_per_thread=8
-    )
+    n_blocks = (cls.size + _LANES - 1) // _LANES  # at least 64 trajectories per thread, as before
+    run_ranges(lambda lo, hi: _sweep_kernel(*args, lo, hi), n_blocks, min_rows_per_thread=64 // _LANES)
     _refuse_non_finite(cls, cds, cost, final)
     shape = (cl_axis.size, cd_axis.size)
     J = cost.reshape(shape)

@@ -1,11 +1,11 @@
 """The N-D sweep's numba kernel and one chunk of the grid: many trajectories in one call.
 
-The kernel is the paper sweep's (:func:`gull_env.paper.sweep._sweep_kernel`: 8 SIMD lanes of
-(C_l_max, C_d_max), the core's :func:`gull_env.core.physics.rk4_step`, the same fast-math flags, the
-same pattern rule and the same exact J) with three additions: the wind w_x' at every stage, one drive
-and start state per *group* of lanes (a combination of the parameters other than C_l_max and C_d_max),
-and the time-aligned misfit at the frames. Without wind it computes the paper's sweep bit for bit
-(``tests/test_sweep_nd.py``).
+The kernel is the paper sweep's (:func:`gull_env.paper.sweep._sweep_kernel`: SIMD lanes of
+(C_l_max, C_d_max) stepped stage by stage by :func:`~gull_env.paper.lanes.rk4_lanes`, the same
+fast-math flags, the same pattern rule and the same exact J) with three additions: the wind w_x' at
+every stage, one drive and start state per *group* of lanes (a combination of the parameters other
+than C_l_max and C_d_max), and the time-aligned misfit at the frames. Without wind it computes the
+paper's sweep bit for bit (``tests/test_sweep_nd.py``).
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import numpy as np
 
 from ..core.jit import njit
 from ..core.params import GullParams
-from ..core.physics import rk4_step
 from ..core.threads import run_ranges
-from ..paper.sweep import _FAST, _LANES, _cost_over_runs, nearest_x_cost
+from ..paper.lanes import _LANES, ST_ROWS, rk4_lanes
+from ..paper.sweep import _FAST, _cost_over_runs, nearest_x_cost
 from .drive import SweepInputs, drive
 from .grid import DRIVE_NAMES, PARAMETERS
 
@@ -47,42 +47,11 @@ def _hermite(x0, v0, x1, v1, s, h):
 
 @njit(cache=True, inline="always")
 def _advance(st, path, n, h, l0, lm, l1, d0, dm, d1, w0, wm, w1, k, g, cd0):
-    """One RK4 step of every lane of ``st`` (the paper kernel's inner loop, with the wind) into ``path``."""
-    L = _LANES
-    for j in range(L):
-        sl = st[4 * L + j]
-        sd = st[5 * L + j]
-        x, z, vx, vz = rk4_step(
-            st[j],
-            st[L + j],
-            st[2 * L + j],
-            st[3 * L + j],
-            h,
-            sl * l0,
-            sd * d0 + cd0,
-            sl * lm,
-            sd * dm + cd0,
-            sl * l1,
-            sd * d1 + cd0,
-            w0,
-            0.0,
-            wm,
-            0.0,
-            w1,
-            0.0,
-            k,
-            g,
-        )
-        st[j] = x
-        st[L + j] = z
-        st[2 * L + j] = vx
-        st[3 * L + j] = vz
-        st[6 * L + j] = min(st[6 * L + j], vx)
-        st[7 * L + j] = max(st[7 * L + j], vz)
-    for j in range(L):
-        st[8 * L + j] = min(st[8 * L + j], st[j] - path[j, n])
+    """One RK4 step of every lane of ``st`` (the paper kernel's ``rk4_lanes``, with wind) into ``path``."""
+    rk4_lanes(st, h, l0, lm, l1, d0, dm, d1, w0, wm, w1, k, g, cd0)
+    for j in range(_LANES):
         for c in range(4):
-            path[c * L + j, n + 1] = st[c * L + j]
+            path[c * _LANES + j, n + 1] = st[c, j]
 
 
 @njit(cache=True, nogil=True, fastmath=_FAST)
@@ -114,31 +83,32 @@ def sweep_kernel(
     the drive of each group; g_scal (G, 7): x0, z0, v0x, v0z, k, g, cd0; a block is up to _LANES
     points of one group (blk_group, blk_first, blk_count), padded with its last point.
 
-    Parts: per block, (1) the lanes' start state and coefficients into ``st``; (2) the RK4 steps, all
-    lanes at once, tracking min v_x', max v_z and the smallest x' increment and storing the path
-    (x', z, v_x', v_z per lane); (3) per lane, the pattern, J (one run when x' never decreases), the
-    time-aligned RMS misfit of x' and z at the frames (cubic Hermite) and the end state.
+    Parts: per block, (1) the lanes' start state and coefficients into ``st`` (rows of ST_ROWS);
+    (2) the RK4 steps, all lanes at once, tracking min v_x', max v_z and the smallest x' increment
+    and storing the path (x', z, v_x', v_z per lane); (3) per lane, the pattern, J (one run when x'
+    never decreases), the time-aligned RMS misfit of x' and z at the frames (cubic Hermite) and the
+    end state.
     """
     n_steps = (f_l.shape[1] - 1) // 2
     L = _LANES
     path = np.empty((4 * L, n_steps + 1))
     one = np.empty((3, 1), np.int64)
     one[0, 0], one[1, 0], one[2, 0] = 0, n_steps, 1
+    st = np.empty((ST_ROWS, L))
     for blk in range(lo, hi):
         grp = blk_group[blk]
         d = g_drive[grp]
         k, g, cd0 = g_scal[grp, 4], g_scal[grp, 5], g_scal[grp, 6]
-        st = np.empty(9 * L)
         for j in range(L):
             b = blk_first[blk] + min(j, blk_count[blk] - 1)
             for c in range(4):
-                st[c * L + j] = g_scal[grp, c]
+                st[c, j] = g_scal[grp, c]
                 path[c * L + j, 0] = g_scal[grp, c]
-            st[4 * L + j] = cls[b]
-            st[5 * L + j] = cds[b]
-            st[6 * L + j] = g_scal[grp, 2]
-            st[7 * L + j] = g_scal[grp, 3]
-            st[8 * L + j] = math.inf
+            st[4, j] = cls[b]
+            st[5, j] = cds[b]
+            st[6, j] = g_scal[grp, 2]
+            st[7, j] = g_scal[grp, 3]
+            st[8, j] = math.inf
         if still[d]:  # literal zeros, as the paper's kernel: LLVM then compiles the very same steps
             for n in range(n_steps):
                 i = 2 * n
@@ -183,8 +153,8 @@ def sweep_kernel(
                 )
         for j in range(blk_count[blk]):
             b = blk_first[blk] + j
-            out[b, 0] = 2.0 if st[6 * L + j] < 0.0 else (1.0 if st[7 * L + j] > 0.0 else 0.0)
-            if st[8 * L + j] >= 0.0:
+            out[b, 0] = 2.0 if st[6, j] < 0.0 else (1.0 if st[7, j] > 0.0 else 0.0)
+            if st[8, j] >= 0.0:
                 out[b, 1] = _cost_over_runs(path[j], path[L + j], xd, zd, one[0], one[1], one[2], 1)
             else:
                 out[b, 1] = nearest_x_cost(path[j], path[L + j], xd, zd)
@@ -199,7 +169,7 @@ def sweep_kernel(
                     sq += e * e
             out[b, 2] = math.sqrt(sq / max(2 * fstep.size, 1))
             for c in range(4):
-                out[b, 3 + c] = st[c * L + j]
+                out[b, 3 + c] = st[c, j]
 
 
 def _groups(rows: np.ndarray, group_id: np.ndarray):

@@ -125,10 +125,7 @@ class Tiered:
         """The plain-Python tier, whatever the compile's state (the early calls; tests compare it)."""
         if self._plain is None:
             self._plain = interpreted(self.dispatcher)
-        args = list(args)
-        for i in self.record_args:
-            args[i] = args[i].view(np.recarray)
-        return self._plain(*args)
+        return self._plain(*_record_views(args, self.record_args))
 
     def _compile(self, signature) -> None:
         try:
@@ -145,6 +142,14 @@ class Tiered:
             thread.join()
 
 
+def _record_views(args, record_args) -> list:
+    """``args`` with the 1-element record arrays at ``record_args`` as recarray views (``p[0].field``)."""
+    args = list(args)
+    for i in record_args:
+        args[i] = args[i].view(np.recarray)
+    return args
+
+
 def tiered(kernel, **options):
     """``Tiered(kernel, **options)``; under NUMBA_DISABLE_JIT=1 (a plain function) the plain tier only."""
     if _is_dispatcher(kernel):
@@ -152,10 +157,7 @@ def tiered(kernel, **options):
     record_args = tuple(options.get("record_args", ()))
 
     def plain(*args):
-        args = list(args)
-        for i in record_args:
-            args[i] = args[i].view(np.recarray)
-        return kernel(*args)
+        return kernel(*_record_views(args, record_args))
 
     plain.py_func = kernel
     plain.__doc__, plain.__name__ = kernel.__doc__, kernel.__name__

@@ -45,6 +45,8 @@ def rk4_lanes(st, h, l0, lm, l1, d0, dm, d1, w0, wm, w1, k, g, cd0):
         st[15, j], st[16, j] = accel(vx, vz, w1, 0.0, st[4, j] * l1, st[5, j] * d1 + cd0, k, g)
     for j in range(L):
         vx0, vz0 = st[2, j], st[3, j]
+        # the stage velocities again (6 multiply-adds): keeping them in 6 more rows of ``st`` measured
+        # no faster (one thread, 3 alternating runs, 2026-12-19)
         v2x, v2z = rk4_stage_velocity(vx0, vz0, 0.5 * h, st[9, j], st[10, j])
         v3x, v3z = rk4_stage_velocity(vx0, vz0, 0.5 * h, st[11, j], st[12, j])
         v4x, v4z = rk4_stage_velocity(vx0, vz0, h, st[13, j], st[14, j])

@@ -26,9 +26,9 @@ def test_make_vec_gives_the_batched_env_not_a_loop():
     assert r.shape == (1024,) and venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
 
 
-@pytest.mark.parametrize("kwargs", [{}, KW])
-def test_batched_env_equals_n_single_envs(kwargs):
-    n = 8
+@pytest.mark.parametrize("kwargs, n", [({}, 8), (KW, 8), (KW, 37)])
+def test_batched_env_equals_n_single_envs(kwargs, n):
+    # 37 rows: the kernel steps rows 16 side by side (envs.kernel._LANES), the last block partly full
     venv = GullLandingVectorEnv(num_envs=n, **kwargs)
     singles = [gym.make("GullLanding-v0", **kwargs) for _ in range(n)]
     obs, _ = venv.reset(seed=42)

@@ -196,7 +196,7 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
     reach = max(body_r, perch_r)
     somersault = p.somersault_terminates > 0.0
     L = LANES
-    ln = np.zeros((LN_ROWS, L))  # lanes past the batch's end keep finite values: stepped, never read
+    ln = np.zeros((LN_ROWS, L))
     rs = np.zeros((RS_ROWS, L))
     codes = np.zeros(L, np.int64)
     for b0 in range(0, state.shape[0], L):
@@ -256,8 +256,10 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
                         ln[LN_CL1, j], ln[LN_CD1, j] = coefficients_kernel(
                             model, al_end, cl_max, cd_max, a_s, cd_par
                         )
-            rk4_lanes(ln, h, k, g)
-            flag_events(ln, rules, radius, reach, p.water_z_m, p.z_max_m, p.x_back_m, p.v_max_mps, somersault)
+            rk4_lanes(ln, m, h, k, g)
+            flag_events(
+                ln, m, rules, radius, reach, p.water_z_m, p.z_max_m, p.x_back_m, p.v_max_mps, somersault
+            )
             for j in range(m):
                 if codes[j] != FLYING:  # ended in an earlier sub-step, or diverged before the frame
                     continue

@@ -55,8 +55,8 @@ RS_ROWS = 9
 
 
 @njit(cache=True, inline="always")
-def rk4_lanes(ln, h, k, g):
-    """One RK4 sub-step of every lane of ``ln``, stage by stage, with the arithmetic of ``rk4_step``.
+def rk4_lanes(ln, m, h, k, g):
+    """One RK4 sub-step of lanes 0..m-1 of ``ln``, stage by stage, with the arithmetic of ``rk4_step``.
 
     Each stage (:func:`~gull_env.core.physics.accel`, then
     :func:`~gull_env.core.physics.rk4_stage_velocity`, and :func:`~gull_env.core.physics.rk4_combine`
@@ -64,27 +64,26 @@ def rk4_lanes(ln, h, k, g):
     independent square roots in flight; one row after the other, each stage waits for the last.
     Without fast-math flags the bits are those of :func:`gull_env.core.physics.rk4_step`.
     """
-    L = ln.shape[1]
-    for j in range(L):
+    for j in range(m):
         ln[LN_A1X, j], ln[LN_A1Z, j] = accel(
             ln[LN_VX, j], ln[LN_VZ, j], ln[LN_WX, j], ln[LN_WZ, j], ln[LN_CL0, j], ln[LN_CD0, j], k, g
         )
-    for j in range(L):
+    for j in range(m):
         vx, vz = rk4_stage_velocity(ln[LN_VX, j], ln[LN_VZ, j], 0.5 * h, ln[LN_A1X, j], ln[LN_A1Z, j])
         ln[LN_A2X, j], ln[LN_A2Z, j] = accel(
             vx, vz, ln[LN_WX, j], ln[LN_WZ, j], ln[LN_CLM, j], ln[LN_CDM, j], k, g
         )
-    for j in range(L):
+    for j in range(m):
         vx, vz = rk4_stage_velocity(ln[LN_VX, j], ln[LN_VZ, j], 0.5 * h, ln[LN_A2X, j], ln[LN_A2Z, j])
         ln[LN_A3X, j], ln[LN_A3Z, j] = accel(
             vx, vz, ln[LN_WX, j], ln[LN_WZ, j], ln[LN_CLM, j], ln[LN_CDM, j], k, g
         )
-    for j in range(L):
+    for j in range(m):
         vx, vz = rk4_stage_velocity(ln[LN_VX, j], ln[LN_VZ, j], h, ln[LN_A3X, j], ln[LN_A3Z, j])
         ln[LN_A4X, j], ln[LN_A4Z, j] = accel(
             vx, vz, ln[LN_WX, j], ln[LN_WZ, j], ln[LN_CL1, j], ln[LN_CD1, j], k, g
         )
-    for j in range(L):
+    for j in range(m):
         vx0, vz0 = ln[LN_VX, j], ln[LN_VZ, j]
         v2x, v2z = rk4_stage_velocity(vx0, vz0, 0.5 * h, ln[LN_A1X, j], ln[LN_A1Z, j])
         v3x, v3z = rk4_stage_velocity(vx0, vz0, 0.5 * h, ln[LN_A2X, j], ln[LN_A2Z, j])
@@ -126,8 +125,8 @@ def loose(bound):
 
 
 @njit(cache=True, inline="always")
-def flag_events(ln, rules, radius, reach, water_z, z_max, x_back, v_max, somersault):
-    """``ln[LN_MAYBE]``: 1.0 in the lanes whose sub-step may have an event, 0.0 where it has none.
+def flag_events(ln, m, rules, radius, reach, water_z, z_max, x_back, v_max, somersault):
+    """``ln[LN_MAYBE]``: 1.0 in the lanes (0..m-1) whose sub-step may have an event, 0.0 where it has none.
 
     One branch-free loop over the lanes. Each test is the event's own comparison where that is
     cheap (divergence, the water, overshoot, the bounds, somersault, v1's test beside or above
@@ -135,7 +134,7 @@ def flag_events(ln, rules, radius, reach, water_z, z_max, x_back, v_max, somersa
     with a margin far above rounding; the speed limit, compared squared with a margin), so a lane
     at 0.0 would have no event in the exact code and skips it.
     """
-    for j in range(ln.shape[1]):
+    for j in range(m):
         x, z, nx, nz, nvx, nvz = (
             ln[LN_X, j],
             ln[LN_Z, j],

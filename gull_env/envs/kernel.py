@@ -158,13 +158,14 @@ def _frame_kernel(state, buoy, action, wind, params, weights, outcome, touchdown
     clipped to the action space, and the coefficients; (2) the sub-steps: for each, the
     coefficients at its stages when alpha moves within the frame, then one RK4 step of the
     core for all rows of the block side by side (:func:`rk4_lanes`), then per row the stall
-    time and the events on the segment it flew (``p.rules`` 0, GullLanding-v0: landing by
+    time and, where :func:`~gull_env.envs.kernel_lanes.flag_events` says the sub-step may end
+    the episode, the events on the segment it flew (``p.rules`` 0, GullLanding-v0: landing by
     closest approach; 1, v1: perching on the buoy top or striking its body,
     :func:`~gull_env.envs.events.perch_or_strike`; then ditching, overshoot, leaving the
     region, somersault), the first one interpolated; a row that has ended is stepped with the
     others but its result is not used; (3) per row, the time limit, the touchdown values (0
     while flying; v1's batch adds the path angle and the offset from the top), the weighted
-    reward terms and their sum, and the observation.
+    reward terms and their sum, and the observation (:func:`~gull_env.envs.kernel_outputs.end_row`).
 
     Divergence: a row whose frame starts from a non-finite state, buoy or wind, or whose
     sub-step gives a non-finite state (or one whose magnitudes sum past OBS_MAX, the float32

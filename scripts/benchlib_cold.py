@@ -38,6 +38,14 @@ SNIPPETS = {
         "v = gym.make_vec('GullLanding-v0', num_envs=1024, vectorization_mode='vector_entry_point')\n"
         "v.reset(seed=0); v.step(np.full((1024, 1), 0.4, np.float32))"
     ),
+    # the first vector step may answer as plain Python; the next ones wait for the compile
+    "import_to_100_vector_steps_1024_s": (
+        "import numpy as np, gymnasium as gym, gull_env\n"
+        "v = gym.make_vec('GullLanding-v0', num_envs=1024, vectorization_mode='vector_entry_point')\n"
+        "v.reset(seed=0); a = np.full((1024, 1), 0.4, np.float32)\n"
+        "for _ in range(100):\n"
+        "    v.step(a)"
+    ),
 }
 
 

@@ -94,10 +94,11 @@ def test_rows_at_every_event_edge_match_the_exact_event_code(env_cls, kwargs):
         params = b._params if name == "compiled" else b._params.view(np.recarray)
         fn(state, b.buoy, actions, b.wind, params, b.weights, outcome, touchdown, terms, reward, obs)
         out[name] = bufs
-    for got, want in zip(out["compiled"], out["exact"]):
+    for got, want in zip(out["compiled"], out["exact"], strict=True):
         assert got.tobytes() == want.tobytes()
     codes = set(out["exact"][1].tolist())
-    expected = {LANDED, DITCHED, OUT_OF_BOUNDS, OVERSHOT} if env_cls is GullLandingVectorEnv else {PERCHED, STRUCK}
+    v0 = env_cls is GullLandingVectorEnv
+    expected = {LANDED, DITCHED, OUT_OF_BOUNDS, OVERSHOT} if v0 else {PERCHED, STRUCK}
     if kwargs.get("somersault_terminates"):
         expected.add(SOMERSAULT)
     missing = expected - codes

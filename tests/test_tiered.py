@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -82,13 +83,37 @@ def test_a_call_waits_for_the_compiled_kernel_after(why):
         def __call__(self, x):
             calls.append("compiled")
 
-    t = Tiered(Fake(), max_rows=4)
+    t = Tiered(Fake(), max_rows=4, first_rows=4)
     if why == "a large call":
         t._early_call((np.zeros(10),))  # 10 rows > 4: waits for the compile, then the compiled call
     else:
         t.plain_s = tiered_module.PLAIN_BUDGET_S
         t._early_call((np.zeros(2),))
     assert calls == ["compile", "compiled"] and t.compiled and t.interpreted_calls == 0
+
+
+def test_the_first_call_may_be_larger_and_the_next_large_one_waits():
+    calls = []
+    go = threading.Event()
+
+    class Fake:  # its compile runs until the test lets it finish
+        py_func = staticmethod(lambda x: calls.append("plain"))
+        __doc__ = ""
+
+        def compile(self, signature):
+            go.wait(10)
+            calls.append("compile")
+
+        def __call__(self, x):
+            calls.append("compiled")
+
+    t = Tiered(Fake(), max_rows=4, first_rows=16)
+    t._early_call((np.zeros(10),))  # the first call: 10 rows <= 16 answer as plain Python at once
+    assert calls == ["plain"] and t.interpreted_calls == 1
+    go.set()
+    t._early_call((np.zeros(10),))  # a later call of 10 rows > 4 waits for the compiled kernel
+    assert calls == ["plain", "compile", "compiled"] and t.interpreted_calls == 1
+    assert Tiered(Fake(), max_rows=64, first_rows=8).first_rows == 64
 
 
 _FRESH = """

@@ -4,8 +4,11 @@ A numba kernel's first call in a new process compiles it (the frame kernel: 1.5-
 docs/benchmarks.md) or loads it from the cache, and the caller waits. A :class:`Tiered` kernel
 starts that work in a background thread on its first call instead and, until the thread is
 done, runs the *same source* as plain Python, its jitted callees too, for calls of at most
-``max_rows`` rows (about 0.3 ms a row) and for at most PLAIN_BUDGET_S of plain-Python time in
-all; a larger call, or any call after that, waits for the thread. From then on every call is the
+``max_rows`` rows (about 0.2-0.3 ms a row) and for at most PLAIN_BUDGET_S of plain-Python time in
+all; a larger call, or any call after that, waits for the thread. The very first call may have up
+to ``first_rows`` rows (FIRST_CALL_ROWS: the vector env's first step at N = 1024 answers in about
+0.2 s instead of waiting seconds for the frame kernel's compile); it spends the budget, so the
+next call waits. From then on every call is the
 compiled one. So the first steps of an env in a new process answer at once (an interactive
 session, a test), and a long loop loses little: the plain-Python calls hold the GIL that the
 compile needs too, which is why they are limited.
@@ -40,6 +43,9 @@ _live: weakref.WeakSet = weakref.WeakSet()
 #: (plain-Python calls hold the GIL, which the compile needs too: a loop of them without this limit
 #: delayed the frame kernel's compile from 5 s to 30-40 s)
 PLAIN_BUDGET_S = 0.1
+#: rows the first call of a kernel may have and still answer as plain Python (it delays the compile
+#: by its own time, about 0.2 s at 1024 rows of the frame kernel on the 2-core machine)
+FIRST_CALL_ROWS = 1024
 
 
 def enabled() -> bool:
@@ -72,15 +78,17 @@ class Tiered:
     ``record_args``: positions of 1-element record arrays that the kernel reads as
     ``params[0].field`` (numba's record access; plain Python needs a recarray view).
     ``rows_of(args)``: the work of a call in rows (default: the length of the first argument).
+    ``first_rows``: the rows the first call may have (default FIRST_CALL_ROWS; at least ``max_rows``).
     """
 
-    def __init__(self, dispatcher, record_args=(), max_rows: int = 64, rows_of=None):
+    def __init__(self, dispatcher, record_args=(), max_rows: int = 64, rows_of=None, first_rows=None):
         self.dispatcher = dispatcher
         self.py_func = dispatcher.py_func
         self.__doc__ = dispatcher.__doc__
         self.__name__ = getattr(dispatcher, "__name__", "kernel")
         self.record_args = tuple(record_args)
         self.max_rows = int(max_rows)
+        self.first_rows = max(self.max_rows, FIRST_CALL_ROWS if first_rows is None else int(first_rows))
         self.rows_of = rows_of or (lambda args: len(args[0]))
         self.interpreted_calls = 0  # calls answered by the plain-Python tier (for tests and benchmarks)
         self.plain_s = 0.0  # and their time [s]
@@ -111,7 +119,8 @@ class Tiered:
                 )
                 _live.add(self)
                 self._thread.start()
-        if self._ready or self.rows_of(args) > self.max_rows or self.plain_s >= PLAIN_BUDGET_S:
+        limit = self.first_rows if self.interpreted_calls == 0 else self.max_rows
+        if self._ready or self.rows_of(args) > limit or self.plain_s >= PLAIN_BUDGET_S:
             self.wait()
             return self.dispatcher(*args)
         self.interpreted_calls += 1

@@ -108,6 +108,22 @@ def rk4_combine(x, z, vx, vz, h, v2x, v2z, v3x, v3z, v4x, v4z, a1x, a1z, a2x, a2
     )
 
 
+@njit(cache=True, inline="always")
+def rk4_finish(x, z, vx, vz, h, a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z):
+    """:func:`rk4_combine` from the four stage accelerations alone: the stage velocities are
+    recomputed from them as :func:`rk4_step` computes them (the same bits).
+
+    For the env's lane kernel (:func:`gull_env.envs.kernel_lanes.rk4_lanes`), which keeps only the
+    accelerations between stages. The sweep's (:func:`gull_env.paper.lanes.rk4_lanes`) writes the
+    same steps out: under its fast-math flags LLVM reassociates this helper's inlined form
+    differently, which moved the last bits of some grid points' J (best J unchanged).
+    """
+    v2x, v2z = rk4_stage_velocity(vx, vz, 0.5 * h, a1x, a1z)
+    v3x, v3z = rk4_stage_velocity(vx, vz, 0.5 * h, a2x, a2z)
+    v4x, v4z = rk4_stage_velocity(vx, vz, h, a3x, a3z)
+    return rk4_combine(x, z, vx, vz, h, v2x, v2z, v3x, v3z, v4x, v4z, a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z)
+
+
 @njit(cache=True)
 def integrate_stages(state0, cl, cd, wx, wz, h, k, g, out):
     """Integrate a batch with stage inputs sampled every h/2.

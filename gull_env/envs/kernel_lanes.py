@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from ..core.jit import njit
-from ..core.physics import accel, rk4_combine, rk4_stage_velocity
+from ..core.physics import accel, rk4_finish, rk4_stage_velocity
 
 __all__ = ["LANES", "LN_ROWS", "RS_ROWS", "OBS_MAX", "finite4", "rk4_lanes", "loose", "flag_events"]
 
@@ -59,7 +59,7 @@ def rk4_lanes(ln, m, h, k, g):
     """One RK4 sub-step of lanes 0..m-1 of ``ln``, stage by stage, with the arithmetic of ``rk4_step``.
 
     Each stage (:func:`~gull_env.core.physics.accel`, then
-    :func:`~gull_env.core.physics.rk4_stage_velocity`, and :func:`~gull_env.core.physics.rk4_combine`
+    :func:`~gull_env.core.physics.rk4_stage_velocity`, and :func:`~gull_env.core.physics.rk4_finish`
     at the end) is one loop over the lanes, which LLVM turns into SIMD code with several
     independent square roots in flight; one row after the other, each stage waits for the last.
     Without fast-math flags the bits are those of :func:`gull_env.core.physics.rk4_step`.
@@ -84,22 +84,12 @@ def rk4_lanes(ln, m, h, k, g):
             vx, vz, ln[LN_WX, j], ln[LN_WZ, j], ln[LN_CL1, j], ln[LN_CD1, j], k, g
         )
     for j in range(m):
-        vx0, vz0 = ln[LN_VX, j], ln[LN_VZ, j]
-        v2x, v2z = rk4_stage_velocity(vx0, vz0, 0.5 * h, ln[LN_A1X, j], ln[LN_A1Z, j])
-        v3x, v3z = rk4_stage_velocity(vx0, vz0, 0.5 * h, ln[LN_A2X, j], ln[LN_A2Z, j])
-        v4x, v4z = rk4_stage_velocity(vx0, vz0, h, ln[LN_A3X, j], ln[LN_A3Z, j])
-        nx, nz, nvx, nvz = rk4_combine(
+        nx, nz, nvx, nvz = rk4_finish(
             ln[LN_X, j],
             ln[LN_Z, j],
-            vx0,
-            vz0,
+            ln[LN_VX, j],
+            ln[LN_VZ, j],
             h,
-            v2x,
-            v2z,
-            v3x,
-            v3z,
-            v4x,
-            v4z,
             ln[LN_A1X, j],
             ln[LN_A1Z, j],
             ln[LN_A2X, j],

@@ -187,7 +187,9 @@ def _sweep_kernel(f_l, f_d, cd0, cls, cds, state0, h, k, g, xd, zd, pattern, cos
             if b < n_traj:
                 pattern[b] = 2 if st[6, j] < 0.0 else (1 if st[7, j] > 0.0 else 0)
                 if st[8, j] >= 0.0:  # x' never decreases: one run (what _monotone_runs finds)
-                    cost[b] = _cost_over_runs(path[j], path[L + j], xd, zd, one[0], one[1], one[2], 1)
+                    cost[b] = _cost_over_runs(
+                        path[j], path[L + j], xd, zd, one[0], one[1], one[2], one.shape[1]
+                    )
                 else:
                     cost[b] = nearest_x_cost(path[j], path[L + j], xd, zd)
                 for c in range(4):

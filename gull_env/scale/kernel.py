@@ -155,7 +155,9 @@ def sweep_kernel(
             b = blk_first[blk] + j
             out[b, 0] = 2.0 if st[6, j] < 0.0 else (1.0 if st[7, j] > 0.0 else 0.0)
             if st[8, j] >= 0.0:
-                out[b, 1] = _cost_over_runs(path[j], path[L + j], xd, zd, one[0], one[1], one[2], 1)
+                out[b, 1] = _cost_over_runs(
+                    path[j], path[L + j], xd, zd, one[0], one[1], one[2], one.shape[1]
+                )
             else:
                 out[b, 1] = nearest_x_cost(path[j], path[L + j], xd, zd)
             sq = 0.0

@@ -49,9 +49,10 @@ SNIPPETS = {
 }
 
 
-def _copy(rev: str, repo: Path, dest: Path) -> Path:
+def _copy(rev: str, repo: Path, dest: Path, paths=("gull_env", "agents")) -> Path:
+    """``paths`` of revision ``rev`` into ``dest`` (``git archive``: no caches, no untracked files)."""
     archive = subprocess.run(
-        ["git", "-C", str(repo), "archive", rev, "gull_env", "agents"], check=True, capture_output=True
+        ["git", "-C", str(repo), "archive", rev, *paths], check=True, capture_output=True
     ).stdout
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
     return dest

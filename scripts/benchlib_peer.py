@@ -17,6 +17,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from benchlib_cold import _copy
+
 __all__ = ["peer_sweep", "SNIPPET"]
 
 #: time ``repeats`` sweeps of the paper grid on one flight file, after one untimed call (the compile);
@@ -32,14 +34,6 @@ SNIPPET = (
     "    ts.append(time.perf_counter() - t0)\n"
     "print(json.dumps({'median_s': statistics.median(ts), 'best_fit': list(r.best_fit)}))\n"
 )
-
-
-def _copy_package(rev: str, repo: Path, dest: Path) -> Path:
-    """``gull_env`` of revision ``rev`` into ``dest`` (older revisions have no ``agents``)."""
-    cmd = ["git", "-C", str(repo), "archive", rev, "gull_env"]
-    archive = subprocess.run(cmd, check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
-    return dest
 
 
 def _time(root: Path, flight: Path, repeats: int) -> dict:
@@ -65,7 +59,7 @@ def peer_sweep(rev: str, repo: str | Path, flight: str | Path, rounds: int = 5, 
     repo, flight = Path(repo).resolve(), Path(flight).resolve()
     peer, ours = [], []
     with tempfile.TemporaryDirectory() as d:
-        root = _copy_package(rev, repo, Path(d))
+        root = _copy(rev, repo, Path(d), ("gull_env",))  # older revisions have no agents/
         for _ in range(rounds):
             peer.append(_time(root, flight, repeats))
             ours.append(_time(repo, flight, repeats))

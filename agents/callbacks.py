@@ -1,11 +1,14 @@
-"""The learning-curve callback of `gull train --eval-every` (SB3 is imported when it is built)."""
+"""Callbacks of `gull train`: the learning curve (``--eval-every``) and PPO's entropy schedule.
+
+SB3 is imported when a callback is built, not when this module is imported.
+"""
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
 
-__all__ = ["LearningCurveCallback"]
+__all__ = ["LearningCurveCallback", "EntropyScheduleCallback"]
 
 
 def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
@@ -70,3 +73,26 @@ def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario
                 )
 
     return _LearningCurve(make_policy, path, every, episodes, scenario)
+
+
+def EntropyScheduleCallback(start: float):
+    """An SB3 callback that sets PPO's ``ent_coef`` to ``start * (1 - t / T)`` before each update.
+
+    ``t``: the timesteps collected so far, ``T``: ``learn``'s total. The hyperparameter file
+    writes it ``ent_coef: lin_<start>``, as rl-zoo3 writes a linear learning rate.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _EntropySchedule(BaseCallback):
+        def __init__(self, start: float):
+            super().__init__()
+            self.start = float(start)
+
+        def _on_rollout_end(self) -> None:  # PPO.train() follows, with this coefficient
+            total = max(int(self.model._total_timesteps), 1)
+            self.model.ent_coef = self.start * max(0.0, 1.0 - self.num_timesteps / total)
+
+        def _on_step(self) -> bool:
+            return True
+
+    return _EntropySchedule(start)

@@ -26,6 +26,7 @@ __all__ = [
     "check_hyperparams",
     "check_policy",
     "algo_kwargs",
+    "entropy_schedule_start",
     "parse_policy_kwargs",
     "ZOO_KEYS",
     "UNSUPPORTED_KEYS",
@@ -124,6 +125,8 @@ def check_hyperparams(hp: dict, algo: str, where: str, *, allow_code: bool = Fal
             raise ValueError(f"{where}: unknown key {key!r}{_suggestion(key, sb3_args)}")
         elif key in _OBJECT_KEYS and value is not None:
             raise ValueError(f"{where}: {key} takes a Python object, not {value!r} ({_OBJECT_KEYS[key]})")
+        elif key == "ent_coef" and algo != "ppo" and isinstance(value, str) and value.startswith("lin_"):
+            raise ValueError(f"{where}: ent_coef: {value!r}: a linear entropy schedule is for ppo only")
         _check_value(key, value, where)
 
 
@@ -134,6 +137,8 @@ def _check_value(key, value, where: str) -> None:
             parse_policy_kwargs(value, key)
         elif key in _SCHEDULE_KEYS and isinstance(value, str):
             _linear_schedule(key, value)
+        elif key == "ent_coef" and isinstance(value, str) and value.startswith("lin_"):
+            _linear_start(key, value)
     except ValueError as exc:
         raise ValueError(f"{where}: {exc}") from None
 
@@ -170,6 +175,9 @@ def algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
     for key in _SCHEDULE_KEYS:
         if isinstance(kw.get(key), str):
             kw[key] = _linear_schedule(key, kw[key])
+    start = entropy_schedule_start(hp, algo)
+    if start is not None:  # the constructor gets the first value; EntropyScheduleCallback decays it
+        kw["ent_coef"] = start
     noise = _action_noise(hp, algo, n_actions)
     if noise is not None:
         kw["action_noise"] = noise
@@ -180,9 +188,19 @@ def algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
 _SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 
 
-def _linear_schedule(key: str, text: str):
-    from stable_baselines3.common.utils import LinearSchedule
+def entropy_schedule_start(hp: dict, algo: str) -> float | None:
+    """The first value of a PPO ``ent_coef: lin_<value>`` (linear decay to 0 over training), else None.
 
+    SB3's PPO takes a number only, so `gull train` passes this value and decays it with
+    :func:`agents.callbacks.EntropyScheduleCallback`. SAC's ``ent_coef`` ("auto", ...) is SB3's own.
+    """
+    value = hp.get("ent_coef")
+    if algo != "ppo" or not (isinstance(value, str) and value.startswith("lin_")):
+        return None
+    return _linear_start("ent_coef", value)
+
+
+def _linear_start(key: str, text: str) -> float:
     kind, _, value = text.partition("_")
     try:
         start = float(value)
@@ -192,7 +210,13 @@ def _linear_schedule(key: str, text: str):
         raise ValueError(
             f"{key} must be a number or 'lin_<positive number>' (rl-zoo3's linear schedule), got {text!r}"
         )
-    return LinearSchedule(start, 0.0, 1.0)  # SB3 passes the progress remaining, 1 -> 0
+    return start
+
+
+def _linear_schedule(key: str, text: str):
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(_linear_start(key, text), 0.0, 1.0)  # SB3 passes the progress remaining, 1 -> 0
 
 
 def _action_noise(hp: dict, algo: str, n_actions: int):

@@ -12,7 +12,8 @@ from gull_env.core.checks import check_positive_int
 from gull_env.core.outputs import check_file_targets, dumps_json, staged_files
 
 from .agent_env import DEFAULT_WRAPPERS, make_agent_env, vector_env_class, wrapper_chain
-from .hyperparams import ENV_ID, algo_kwargs, check_algo, load_hyperparams
+from .callbacks import EntropyScheduleCallback
+from .hyperparams import ENV_ID, algo_kwargs, check_algo, entropy_schedule_start, load_hyperparams
 from .loading import agent_policy
 from .torch_threads import torch_threads
 
@@ -133,7 +134,11 @@ def _train_into(
     curve = None
     if curve_path is not None:
         curve = _curve_callback(algo, env_kwargs, wrappers, curve_path, *curve_args, env_id=env_id)
-    wall, threads_used = _learn(model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve)
+    start = entropy_schedule_start(hp, algo)
+    schedule = None if start is None else EntropyScheduleCallback(start)
+    wall, threads_used = _learn(
+        model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule
+    )
     model.save(zip_path)
     venv.close()
     return {
@@ -234,15 +239,21 @@ def _make_vec_env(
     )
 
 
-def _learn(model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve) -> tuple[float, int]:
+def _learn(
+    model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve, schedule=None
+) -> tuple[float, int]:
     """Run ``model.learn``; (wall time [s] without the curve's evaluations, PyTorch threads used).
 
     ``num_threads`` (default: :func:`agents.torch_threads.torch_threads`'s) is set for the run
-    and restored afterwards, even on failure.
+    and restored afterwards, even on failure. ``schedule``: the entropy schedule's callback.
     """
+    callbacks = [c for c in (schedule, curve) if c is not None]
+    callback = None if not callbacks else callbacks[0] if len(callbacks) == 1 else callbacks
     with torch_threads(num_threads) as used:
         t0 = time.perf_counter()
-        model.learn(total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=log_name, callback=curve)
+        model.learn(
+            total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=log_name, callback=callback
+        )
         return time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0), used
 
 

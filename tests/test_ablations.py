@@ -12,6 +12,8 @@ CHANGED = {
     "ppo_v1_ent001.yml": {"ent_coef": 0.001},
     "ppo_v1_ent003.yml": {"ent_coef": 0.003},
     "ppo_v1_ent01.yml": {"ent_coef": 0.01},
+    "ppo_v1_entlin01.yml": {"ent_coef": "lin_0.01"},
+    "ppo_v1_entlin02.yml": {"ent_coef": "lin_0.02"},
     "ppo_v1_linlr.yml": {"learning_rate": "lin_3e-4"},
     "ppo_v1_sde.yml": {"use_sde": True, "sde_sample_freq": 4, "policy_kwargs": None},
     "ppo_v1_speed25.yml": {"env_kwargs": None},

@@ -272,3 +272,37 @@ def test_several_seeds_train_one_model_each_and_refuse_before_the_first_run(tmp_
     assert main([*args, "--seeds", "5,3"]) == 2
     assert "seed3" in capsys.readouterr().err and not seed_path(out, 5).exists()
     assert main([*args, "--seeds", "1,x"]) == 2 and "--seeds" in capsys.readouterr().err
+
+
+def test_ppo_entropy_schedule_decays_the_coefficient_before_each_update(tmp_path, monkeypatch):
+    import stable_baselines3 as sb3
+
+    from agents.hyperparams import algo_kwargs as _algo_kwargs
+    from agents.hyperparams import check_hyperparams
+    from agents.training import train
+
+    used = []
+    plain_train = sb3.PPO.train
+
+    def recording_train(self):
+        used.append(self.ent_coef)
+        return plain_train(self)
+
+    monkeypatch.setattr(sb3.PPO, "train", recording_train)
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(_tiny_ppo_conf(tmp_path).read_text() + "  ent_coef: lin_0.01\n")
+    path = train("ppo", timesteps=512, out=tmp_path / "m.zip", progress=False, conf_file=conf)
+    # 2 envs x 64 steps per rollout: updates after 128, 256, 384 and 512 of 512 timesteps
+    assert np.allclose(used, [0.0075, 0.005, 0.0025, 0.0])
+    assert json.loads(path.with_suffix(".json").read_text())["hyperparams"]["ent_coef"] == "lin_0.01"
+    assert _algo_kwargs({"ent_coef": "lin_0.01"}, "ppo", 1)["ent_coef"] == 0.01
+    with pytest.raises(ValueError, match="ent_coef must be a number or 'lin_"):
+        _algo_kwargs({"ent_coef": "lin_x"}, "ppo", 1)
+    with pytest.raises(
+        ValueError, match="f.yml: ent_coef: 'lin_0.01': a linear entropy schedule is for ppo only"
+    ):
+        check_hyperparams({"ent_coef": "lin_0.01"}, "sac", "f.yml")
+    used.clear()  # a number stays a number
+    conf.write_text(_tiny_ppo_conf(tmp_path).read_text() + "  ent_coef: 0.01\n")
+    train("ppo", timesteps=256, out=tmp_path / "n.zip", progress=False, conf_file=conf)
+    assert used == [0.01, 0.01]

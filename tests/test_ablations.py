@@ -7,14 +7,21 @@ import pytest
 from agents.hyperparams import load_hyperparams
 
 ROOT = Path(__file__).resolve().parent.parent
-#: file -> the GullLanding-v1 keys it changes (docs/agents-v1.md, "Touchdown speed" and "Exploration")
+#: file -> the GullLanding-v1 keys it changes (docs/agents-v1.md, "Touchdown speed", "Exploration" and after)
 CHANGED = {
     "ppo_v1_ent001.yml": {"ent_coef": 0.001},
     "ppo_v1_ent003.yml": {"ent_coef": 0.003},
     "ppo_v1_ent01.yml": {"ent_coef": 0.01},
     "ppo_v1_entlin01.yml": {"ent_coef": "lin_0.01"},
     "ppo_v1_entlin02.yml": {"ent_coef": "lin_0.02"},
+    "ppo_v1_gamma999.yml": {"gamma": 0.999},
     "ppo_v1_linlr.yml": {"learning_rate": "lin_3e-4"},
+    "ppo_v1_net128.yml": {
+        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
+    },
+    "ppo_v1_net256.yml": {
+        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+    },
     "ppo_v1_sde.yml": {"use_sde": True, "sde_sample_freq": 4, "policy_kwargs": None},
     "ppo_v1_speed25.yml": {"env_kwargs": None},
     "ppo_v1_trimwind.yml": {"env_kwargs": None},

@@ -75,24 +75,23 @@ def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario
     return _LearningCurve(make_policy, path, every, episodes, scenario)
 
 
-def EntropyScheduleCallback(start: float):
+def EntropyScheduleCallback(start: float, total_timesteps: int):
     """An SB3 callback that sets PPO's ``ent_coef`` to ``start * (1 - t / T)`` before each update.
 
-    ``t``: the timesteps collected so far, ``T``: ``learn``'s total. The hyperparameter file
+    ``t``: the timesteps collected so far, ``T``: ``total_timesteps``, the run's. The hyperparameter file
     writes it ``ent_coef: lin_<start>``, as rl-zoo3 writes a linear learning rate.
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _EntropySchedule(BaseCallback):
-        def __init__(self, start: float):
+        def __init__(self, start: float, total: int):
             super().__init__()
-            self.start = float(start)
+            self.start, self.total = float(start), max(int(total), 1)
 
         def _on_rollout_end(self) -> None:  # PPO.train() follows, with this coefficient
-            total = max(int(self.model._total_timesteps), 1)
-            self.model.ent_coef = self.start * max(0.0, 1.0 - self.num_timesteps / total)
+            self.model.ent_coef = self.start * max(0.0, 1.0 - self.num_timesteps / self.total)
 
         def _on_step(self) -> bool:
             return True
 
-    return _EntropySchedule(start)
+    return _EntropySchedule(start, total_timesteps)

@@ -135,7 +135,7 @@ def _train_into(
     if curve_path is not None:
         curve = _curve_callback(algo, env_kwargs, wrappers, curve_path, *curve_args, env_id=env_id)
     start = entropy_schedule_start(hp, algo)
-    schedule = None if start is None else EntropyScheduleCallback(start)
+    schedule = None if start is None else EntropyScheduleCallback(start, n_timesteps)
     wall, threads_used = _learn(
         model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule
     )

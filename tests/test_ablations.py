@@ -1,4 +1,8 @@
-"""docs/ablations/*.yml: each is the committed PPO file with the one change docs/agents-v1.md reports."""
+"""docs/ablations/*.yml: each is the file the ablations ran on with the one change docs/agents-v1.md reports.
+
+That base is ``ppo_v1_net64.yml``, the committed file until 2026-12-20 (64 x 64 networks); it differs from
+today's committed file only in the v1 network.
+"""
 
 from pathlib import Path
 
@@ -16,9 +20,6 @@ CHANGED = {
     "ppo_v1_entlin02.yml": {"ent_coef": "lin_0.02"},
     "ppo_v1_gamma999.yml": {"gamma": 0.999},
     "ppo_v1_linlr.yml": {"learning_rate": "lin_3e-4"},
-    "ppo_v1_net128.yml": {
-        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
-    },
     "ppo_v1_net256.yml": {
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
     },
@@ -28,14 +29,30 @@ CHANGED = {
 }
 
 
+BASE = ROOT / "docs" / "ablations" / "ppo_v1_net64.yml"
+NET64 = "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+
 def test_every_ablation_file_is_listed():
-    assert sorted(p.name for p in (ROOT / "docs" / "ablations").glob("*.yml")) == sorted(CHANGED)
+    names = sorted(p.name for p in (ROOT / "docs" / "ablations").glob("*.yml"))
+    assert names == sorted([*CHANGED, BASE.name])
+
+
+def test_the_base_is_the_committed_file_with_64x64_networks():
+    base = load_hyperparams("ppo", BASE, env_id="GullLanding-v1")
+    committed = load_hyperparams("ppo", None, env_id="GullLanding-v1")
+    assert base["policy_kwargs"] == NET64 != committed["policy_kwargs"]
+    assert {k: v for k, v in base.items() if k != "policy_kwargs"} == {
+        k: v for k, v in committed.items() if k != "policy_kwargs"
+    }
+    v0 = "GullLanding-v0"
+    assert load_hyperparams("ppo", BASE, env_id=v0) == load_hyperparams("ppo", None, env_id=v0)
 
 
 @pytest.mark.parametrize("name", sorted(CHANGED))
 def test_an_ablation_changes_only_its_keys(name):
     path = ROOT / "docs" / "ablations" / name
-    base = load_hyperparams("ppo", None, env_id="GullLanding-v1")
+    base = load_hyperparams("ppo", BASE, env_id="GullLanding-v1")
     hp = load_hyperparams("ppo", path, env_id="GullLanding-v1")
     changed = {k for k in set(base) | set(hp) if base.get(k) != hp.get(k)}
     assert changed == set(CHANGED[name])

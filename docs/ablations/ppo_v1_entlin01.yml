@@ -1,4 +1,4 @@
-# An ablation of agents/hyperparams/ppo.yml (docs/agents-v1.md, "Exploration"): the same file with the
+# An ablation of ppo_v1_net64.yml (the committed file until 2026-12-20; docs/agents-v1.md, "Exploration"): the same file with the
 # GullLanding-v1 entry given an entropy bonus that decays linearly from 0.01 to 0 over training
 # (ent_coef lin_0.01, a gull train extension: rl-zoo3 passes the string to SB3, which refuses it).
 # Not a committed model's configuration.

@@ -1,4 +1,4 @@
-# An ablation of agents/hyperparams/ppo.yml (docs/agents-v1.md, "Network size"): the same file with the
+# An ablation of ppo_v1_net64.yml (the committed file until 2026-12-20; docs/agents-v1.md, "Network size"): the same file with the
 # GullLanding-v1 entry given gamma 0.999 instead of 0.99
 # (a longer horizon for the reward at the perch). Not a committed model's configuration.
 # rl-zoo3 format, keyed by env id:

@@ -1,4 +1,4 @@
-# An ablation of agents/hyperparams/ppo.yml (docs/agents-v1.md, "Touchdown speed"): the same file with the
+# An ablation of ppo_v1_net64.yml (the committed file until 2026-12-20; docs/agents-v1.md, "Touchdown speed"): the same file with the
 # GullLanding-v1 speed weight 25 instead of 10. Not a committed model's configuration.
 # rl-zoo3 format, keyed by env id:
 #   python -m rl_zoo3.train --algo ppo --env GullLanding-v0 --gym-packages gull_env \

@@ -1,4 +1,4 @@
-# An ablation of agents/hyperparams/ppo.yml (docs/agents-v1.md): the same file with the GullLanding-v1 training
+# An ablation of ppo_v1_net64.yml (the committed file until 2026-12-20; docs/agents-v1.md): the same file with the GullLanding-v1 training
 # wind trimmed to [-2, +1] m/s (wind_mps -0.5 plus a uniform +-1.5), leaving out the tailwinds above 1 m/s
 # in which the oracle found no safe perch. Not a committed model's configuration.
 # rl-zoo3 format, keyed by env id:

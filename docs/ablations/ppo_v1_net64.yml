@@ -1,5 +1,6 @@
-# An ablation of agents/hyperparams/ppo.yml (docs/agents-v1.md, "Network size"): the same file with the
-# GullLanding-v1 entry given hidden layers of 128 instead of 64. Not a committed model's configuration.
+# The GullLanding-v1 configuration of agents/hyperparams/ppo.yml until 2026-12-20: hidden layers of 64
+# instead of 128 (docs/agents-v1.md, "Network size"). The base of every other ablation file here, and of
+# the v1 PPO models committed before that date; not a committed model's configuration now.
 # rl-zoo3 format, keyed by env id:
 #   python -m rl_zoo3.train --algo ppo --env GullLanding-v0 --gym-packages gull_env \
 #       --conf-file agents/hyperparams/ppo.yml
@@ -78,4 +79,4 @@ GullLanding-v1:
   ent_coef: 0.0
   learning_rate: !!float 3e-4
   clip_range: 0.2
-  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

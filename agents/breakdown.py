@@ -1,9 +1,12 @@
-"""Success by the episode's steady wind: where in a scenario a policy (or the oracle) fails.
+"""Success by what an episode drew: where in a scenario a policy (or the oracle) fails.
 
 Each episode of `gull evaluate`'s ``episodes/POLICY.SCENARIO.json`` (or of an ``oracle.json``) is
-matched by its seed to the steady along-track wind w_x' the env drew for it (its ``wind_mps`` plus
-the random offset; positive is a tailwind), read from the env's own seeded reset. Gusts and
-turbulence are left out of the binning: they come on top of this wind.
+matched by its seed to a quantity the env drew for it at its own seeded reset (:data:`MEASURES`):
+
+- ``wind``: the steady along-track wind w_x' [m/s] (its ``wind_mps`` plus the random offset;
+  positive is a tailwind). Gusts and turbulence are left out: they come on top of this wind.
+- ``start_speed``: the start's ground speed |v| [m/s].
+- ``start_height``: the start's height above the buoy top [m].
 """
 
 from __future__ import annotations
@@ -13,7 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["steady_wind_mps", "success_by_wind"]
+__all__ = ["MEASURES", "episode_measure", "start_state", "steady_wind_mps", "success_by", "success_by_wind"]
+
+#: what episodes can be binned by: name -> the unit of its bin edges (the rows' keys end in it)
+MEASURES = {"wind": "mps", "start_speed": "mps", "start_height": "m"}
 
 
 def steady_wind_mps(env_id: str, env_kwargs: dict, seeds) -> np.ndarray:
@@ -28,24 +34,61 @@ def steady_wind_mps(env_id: str, env_kwargs: dict, seeds) -> np.ndarray:
     return np.asarray(venv.foresight_wind(1)[:, 0, 0], dtype=np.float64)
 
 
+def start_state(env_id: str, env_kwargs: dict, seeds) -> tuple[np.ndarray, np.ndarray]:
+    """Each seeded episode's start: the true state (n, 7; ``layout.STATE_FIELDS``) and buoy top (n, 2)."""
+    from .agent_env import vector_env_class
+
+    seeds = [int(s) for s in seeds]
+    venv = vector_env_class(env_id)(num_envs=len(seeds), **env_kwargs)
+    venv.reset(seed=seeds)
+    return venv.sim_state(), venv.buoy_top()
+
+
+def episode_measure(by: str, env_id: str, env_kwargs: dict, seeds) -> np.ndarray:
+    """The quantity ``by`` (a key of :data:`MEASURES`) of each seeded episode, float64 (n,)."""
+    from gull_env.envs.layout import S_VX, S_VZ, S_Z
+
+    if by not in MEASURES:
+        raise ValueError(f"by must be one of {sorted(MEASURES)}, got {by!r}")
+    if by == "wind":
+        return steady_wind_mps(env_id, env_kwargs, seeds)
+    state, top = start_state(env_id, env_kwargs, seeds)
+    if by == "start_speed":
+        return np.hypot(state[:, S_VX], state[:, S_VZ]).astype(np.float64)
+    return (state[:, S_Z] - top[:, 1]).astype(np.float64)
+
+
 def success_by_wind(episodes_file, env_kwargs: dict, edges_mps) -> list[dict]:
     """Rows per wind bin [lo, hi) of ``edges_mps``: episodes, success rate and each outcome's rate."""
+    return success_by(episodes_file, env_kwargs, edges_mps, by="wind")
+
+
+def success_by(episodes_file, env_kwargs: dict, edges, *, by: str = "wind") -> list[dict]:
+    """Rows per bin [lo, hi) of ``edges`` (the last one closed) of the quantity ``by``.
+
+    Each row has ``{by}_lo_{unit}``, ``{by}_hi_{unit}``, ``episodes``, ``success_rate`` and
+    ``{outcome}_rate`` for every outcome in the file (None in an empty bin). Episodes outside the
+    edges are in no row.
+    """
+    if by not in MEASURES:
+        raise ValueError(f"by must be one of {sorted(MEASURES)}, got {by!r}")
+    unit = MEASURES[by]
+    edges = np.asarray(edges, dtype=np.float64)
+    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
+        raise ValueError(f"edges_{unit} must increase, got {edges.tolist()!r}")
     path = Path(episodes_file)
     data = json.loads(path.read_text(encoding="utf-8"))
     rows = data["episodes"]
     if any(r["seed"] is None for r in rows):
-        raise ValueError(f"{path}: a nominal scenario has one wind; nothing to break down")
-    wind = steady_wind_mps(data["env_id"], env_kwargs, [r["seed"] for r in rows])
+        raise ValueError(f"{path}: a nominal scenario has one start and one wind; nothing to break down")
+    value = episode_measure(by, data["env_id"], env_kwargs, [r["seed"] for r in rows])
     success = np.array([bool(r["success"]) for r in rows])
     outcome = np.array([r["outcome"] for r in rows])
-    edges = np.asarray(edges_mps, dtype=np.float64)
-    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
-        raise ValueError(f"edges_mps must increase, got {edges_mps!r}")
     out = []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        inside = (wind >= lo) & ((wind < hi) | ((hi == edges[-1]) & (wind <= hi)))
+        inside = (value >= lo) & ((value < hi) | ((hi == edges[-1]) & (value <= hi)))
         n = int(inside.sum())
-        row = {"wind_lo_mps": float(lo), "wind_hi_mps": float(hi), "episodes": n}
+        row = {f"{by}_lo_{unit}": float(lo), f"{by}_hi_{unit}": float(hi), "episodes": n}
         row["success_rate"] = float(success[inside].mean()) if n else None
         for name in sorted(set(outcome)):
             row[f"{name}_rate"] = float(np.mean(outcome[inside] == name)) if n else None

@@ -1,11 +1,13 @@
-"""Success by the episode's steady wind, from `gull evaluate` episode files and oracle.json files.
+"""Success by the episode's steady wind (or start), from `gull evaluate` episode files and oracle.json files.
 
 Usage:
     python scripts/wind_breakdown.py --scenario windy --env-id GullLanding-v1 \
         --file results/evaluate-v1/episodes/ppo.windy.json --file results/oracle-v1/windy/oracle.json \
-        [--edges=-1.5,-1,-0.5,0,0.5,1,1.5] [--json out.json]
+        [--by wind|start_speed|start_height] [--edges=-1.5,-1,-0.5,0,0.5,1,1.5] [--json out.json]
 
-Each file's episodes are binned by the steady along-track wind its env drew (positive: tailwind).
+Each file's episodes are binned by what its env drew at the seeded reset (agents.breakdown): the
+steady along-track wind (positive: tailwind; the default), the start's ground speed, or its height
+above the buoy top.
 """
 
 import argparse
@@ -15,9 +17,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from agents.breakdown import success_by_wind  # noqa: E402
+from agents.breakdown import MEASURES, success_by  # noqa: E402
 from agents.scenarios import load_scenario_file, resolve_scenario  # noqa: E402
 from gull_env.core.outputs import check_file_targets, write_json  # noqa: E402
+
+DEFAULT_EDGES = {
+    "wind": "-1.5,-1,-0.5,0,0.5,1,1.5",
+    "start_speed": "4.7,4.9,5.1,5.3,5.5,5.7,5.9,6.1",
+    "start_height": "0.3,0.4,0.5,0.6,0.7,0.8,0.9,1.0",
+}
+TITLE = {
+    "wind": "steady wind w_x' [m/s] (positive: tailwind)",
+    "start_speed": "the start's ground speed [m/s]",
+    "start_height": "the start's height above the buoy top [m]",
+}
 
 
 def main(argv=None) -> int:
@@ -25,7 +38,13 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", required=True, help="a built-in scenario name, or a scenario .yml file")
     p.add_argument("--env-id", default="GullLanding-v1")
     p.add_argument("--file", action="append", required=True, help="an episodes/*.json or oracle.json")
-    p.add_argument("--edges", default="-1.5,-1,-0.5,0,0.5,1,1.5", help="bin edges of the wind [m/s]")
+    p.add_argument("--by", choices=sorted(MEASURES), default="wind", help="what to bin the episodes by")
+    p.add_argument(
+        "--edges",
+        default=None,
+        help="bin edges [m/s or m]; default -1.5,...,1.5 (wind), 4.7,4.9,...,6.1 (start_speed), "
+        "0.3,0.4,...,1.0 (start_height)",
+    )
     p.add_argument("--json", default=None)
     p.add_argument("--force", action="store_true")
     a = p.parse_args(argv)
@@ -33,14 +52,16 @@ def main(argv=None) -> int:
         check_file_targets([a.json], a.force)
     source = load_scenario_file(a.scenario) if a.scenario.endswith((".yml", ".yaml")) else a.scenario
     sc = resolve_scenario(source, a.env_id)
-    edges = [float(x) for x in a.edges.split(",")]
+    edges = [float(x) for x in (a.edges or DEFAULT_EDGES[a.by]).split(",")]
+    unit = MEASURES[a.by]
     table = {}
     for f in a.file:
         head = json.loads(Path(f).read_text(encoding="utf-8"))
         name = head.get("policy") or f"oracle ({head.get('objective')})"
-        table[name] = success_by_wind(f, sc.kwargs(), edges)
-    bins = [f"{r['wind_lo_mps']:+.1f}..{r['wind_hi_mps']:+.1f}" for r in next(iter(table.values()))]
-    print(f"success by steady wind w_x' [m/s] (positive: tailwind), scenario {sc.name}")
+        table[name] = success_by(f, sc.kwargs(), edges, by=a.by)
+    rows = next(iter(table.values()))
+    bins = [f"{r[f'{a.by}_lo_{unit}']:+.2f}..{r[f'{a.by}_hi_{unit}']:+.2f}" for r in rows]
+    print(f"success by {TITLE[a.by]}, scenario {sc.name}")
     print("| file | " + " | ".join(bins) + " |")
     print("| --- |" + " --- |" * len(bins))
     for name, rows in table.items():
@@ -50,7 +71,8 @@ def main(argv=None) -> int:
         ]
         print(f"| {name} | " + " | ".join(cells) + " |")
     if a.json:
-        write_json(a.json, {"scenario": sc.name, "edges_mps": edges, "table": table}, force=a.force)
+        out = {"scenario": sc.name, "by": a.by, f"edges_{unit}": edges, "table": table}
+        write_json(a.json, out, force=a.force)
     return 0
 
 

@@ -35,3 +35,69 @@ def test_success_by_wind_counts_every_episode_once(tmp_path):
     assert table[1]["struck_rate"] == 1.0
     with pytest.raises(ValueError, match="edges_mps"):
         success_by_wind(f, KW, [0.5, -0.5])
+
+
+RANDOMIZED = {"init_speed_frac": 0.1, "init_height_m": 0.2, "init_path_angle_rad": 0.05}
+
+
+def test_the_start_measures_are_the_single_envs_seeded_start():
+    import gymnasium as gym
+
+    import gull_env  # noqa: F401
+    from agents.breakdown import episode_measure
+
+    seeds = [300, 301, 302, 303]
+    speed = episode_measure("start_speed", "GullLanding-v1", RANDOMIZED, seeds)
+    height = episode_measure("start_height", "GullLanding-v1", RANDOMIZED, seeds)
+    env = gym.make("GullLanding-v1", **RANDOMIZED)
+    for k, seed in enumerate(seeds):
+        obs, _ = env.reset(seed=seed)  # obs: z - z_top, then the ground velocity (no sensor noise)
+        assert speed[k] == pytest.approx(np.hypot(obs[2], obs[3]), rel=1e-6)
+        assert height[k] == pytest.approx(obs[1], abs=1e-6)
+    assert np.ptp(speed) > 0.05 and np.ptp(height) > 0.02  # the starts were drawn, not the nominal one
+
+
+def test_success_by_start_speed_bins_by_the_measure_and_names_its_keys(tmp_path):
+    from agents.breakdown import episode_measure, success_by
+
+    seeds = list(range(400, 440))
+    speed = episode_measure("start_speed", "GullLanding-v1", RANDOMIZED, seeds)
+    cut = float(np.median(speed))
+    rows = [
+        {"seed": s, "success": bool(v >= cut), "outcome": "perched" if v >= cut else "struck"}
+        for s, v in zip(seeds, speed, strict=True)
+    ]
+    f = tmp_path / "ppo.randomized.json"
+    f.write_text(json.dumps({"env_id": "GullLanding-v1", "policy": "ppo", "episodes": rows}))
+    table = success_by(f, RANDOMIZED, [speed.min(), cut, speed.max()], by="start_speed")
+    assert [r["episodes"] for r in table] == [int(np.sum(speed < cut)), int(np.sum(speed >= cut))]
+    assert table[0]["success_rate"] == 0.0 and table[1]["success_rate"] == 1.0
+    assert table[0]["start_speed_lo_mps"] == speed.min() and table[1]["start_speed_hi_mps"] == speed.max()
+    with pytest.raises(ValueError, match="by must be one of"):
+        success_by(f, RANDOMIZED, [0.0, 1.0], by="airspeed")
+
+
+def test_the_breakdown_script_prints_and_writes_the_start_speed_table(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scripts" / "wind_breakdown.py"
+    spec = importlib.util.spec_from_file_location("wind_breakdown", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    rows = [
+        {"seed": 10000 + k, "success": k % 2 == 0, "outcome": "perched" if k % 2 == 0 else "struck"}
+        for k in range(12)
+    ]
+    f = tmp_path / "ppo.randomized.json"
+    f.write_text(json.dumps({"env_id": "GullLanding-v1", "policy": "ppo", "episodes": rows}))
+    out = tmp_path / "by_speed.json"
+    args = ["--scenario", "randomized", "--by", "start_speed", "--file", str(f), "--json", str(out)]
+    assert script.main(args) == 0
+    printed = capsys.readouterr().out
+    assert "start's ground speed" in printed and "| ppo |" in printed
+    data = json.loads(out.read_text())
+    assert data["by"] == "start_speed" and data["edges_mps"][0] == 4.7
+    assert sum(r["episodes"] for r in data["table"]["ppo"]) == 12  # randomized: +-10 % of 5.32 m/s
+    with pytest.raises(FileExistsError):
+        script.main(args)  # not overwritten without --force

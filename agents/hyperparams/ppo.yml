@@ -78,5 +78,5 @@ GullLanding-v1:
   clip_range: 0.2
   # 128 x 128 since 2026-12-20 (was 64 x 64, now docs/ablations/ppo_v1_net64.yml): over five seeds
   # each, IQM windy success / oracle 0.903 against 0.869, regret 0.206 against 0.269 m/s, randomized
-  # 90.5 against 90.7 %, both held-out files 2-3 points higher (docs/agents-v1.md)
+  # 90.5 against 90.7 %, both held-out files 2-3 points higher (the oracle on 200 episodes; docs/agents-v1.md)
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))"

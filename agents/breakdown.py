@@ -22,25 +22,27 @@ __all__ = ["MEASURES", "episode_measure", "start_state", "steady_wind_mps", "suc
 MEASURES = {"wind": "mps", "start_speed": "mps", "start_height": "m"}
 
 
-def steady_wind_mps(env_id: str, env_kwargs: dict, seeds) -> np.ndarray:
-    """The steady w_x' [m/s] of each seeded episode (seed None: the nominal start)."""
-    from .agent_env import vector_env_class
-
-    # the start and the offset are drawn first; turbulence and gusts (drawn after) are left out
-    kwargs = {k: v for k, v in env_kwargs.items() if k != "turbulence" and not k.startswith("gust_")}
-    seeds = [int(s) for s in seeds]
-    venv = vector_env_class(env_id)(num_envs=len(seeds), **kwargs)
-    venv.reset(seed=seeds)
-    return np.asarray(venv.foresight_wind(1)[:, 0, 0], dtype=np.float64)
-
-
-def start_state(env_id: str, env_kwargs: dict, seeds) -> tuple[np.ndarray, np.ndarray]:
-    """Each seeded episode's start: the true state (n, 7; ``layout.STATE_FIELDS``) and buoy top (n, 2)."""
+def _reset_episodes(env_id: str, env_kwargs: dict, seeds):
+    """A vector env with one sub-env per seed, reset with those seeds."""
     from .agent_env import vector_env_class
 
     seeds = [int(s) for s in seeds]
     venv = vector_env_class(env_id)(num_envs=len(seeds), **env_kwargs)
     venv.reset(seed=seeds)
+    return venv
+
+
+def steady_wind_mps(env_id: str, env_kwargs: dict, seeds) -> np.ndarray:
+    """The steady w_x' [m/s] of each seeded episode (seed None: the nominal start)."""
+    # the start and the offset are drawn first; turbulence and gusts (drawn after) are left out
+    kwargs = {k: v for k, v in env_kwargs.items() if k != "turbulence" and not k.startswith("gust_")}
+    venv = _reset_episodes(env_id, kwargs, seeds)
+    return np.asarray(venv.foresight_wind(1)[:, 0, 0], dtype=np.float64)
+
+
+def start_state(env_id: str, env_kwargs: dict, seeds) -> tuple[np.ndarray, np.ndarray]:
+    """Each seeded episode's start: the true state (n, 7; ``layout.STATE_FIELDS``) and buoy top (n, 2)."""
+    venv = _reset_episodes(env_id, env_kwargs, seeds)
     return venv.sim_state(), venv.buoy_top()
 
 

@@ -76,8 +76,8 @@ def test_committed_agents_land_in_the_randomized_scenario(algo):
 
 
 #: the committed v1 models' success on the first 50 v1 *randomized* episodes is at least this
-#: (issue 19 asks 90 %; SAC's seed 0 perches on 43 of 50 = 86 %, docs/agents-v1.md)
-V1_FLOOR = {"ppo": 0.90, "sac": 0.86}
+#: (issue 19's 90 %; PPO and SAC seed 0 each perch on 45 of 50, docs/agents-v1.md)
+V1_FLOOR = 0.90
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -90,7 +90,7 @@ def test_committed_v1_agents_load_and_perch_in_the_randomized_scenario(algo):
     agent = load_agent(algo, env_id="GullLanding-v1")
     assert agent.model.observation_space.shape == (8,)
     run = run_episodes(agent, "randomized", 50, record=False, env_id="GullLanding-v1")
-    assert np.mean(run["success"]) >= V1_FLOOR[algo]
+    assert np.mean(run["success"]) >= V1_FLOOR
 
 
 def test_gull_evaluate_end_to_end(tmp_path, capsys):

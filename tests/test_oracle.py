@@ -147,3 +147,32 @@ def test_clear_errors(monkeypatch):
     monkeypatch.setattr(checks.importlib, "import_module", no_casadi)
     with pytest.raises(checks.MissingExtraError, match=r"gull-landing\[oracle\]"):
         solve_episode(EpisodeSpec("GullLanding-v1", {}, None, SHORT))
+
+
+def test_recheck_searches_exactly_the_failures_from_their_own_programs():
+    from gull_env.control.oracle import THOROUGH_OPTIONS
+    from gull_env.control.oracle_run import recheck_failures
+
+    sc = ScenarioData("s", "GullLanding-v1", 10, 3, {"wind_random_mps": 1.0}, {})
+    rows = [{"seed": 10 + k, "success": k != 1, "alpha_program": [0.1 * k, 0.2]} for k in range(3)]
+    oracle = {"env_id": "GullLanding-v1", "objective": "min_speed", "lambda": 0.0, "episodes": rows}
+    calls = []
+
+    def solve(job):
+        calls.append(job)
+        return {"seed": job[0].seed, "success": True}
+
+    out = recheck_failures(oracle, sc, THOROUGH_OPTIONS, workers=1, solve=solve)
+    assert [r["seed"] for r in out] == [11] and out[0]["before"] is rows[1] and out[0]["after"]["success"]
+    spec, objective, lam, opts, warm = calls[0]
+    assert (spec.seed, spec.env_kwargs, objective, opts) == (
+        11,
+        {"wind_random_mps": 1.0},
+        "min_speed",
+        THOROUGH_OPTIONS,
+    )
+    assert [w.tolist() for w in warm] == [[0.1, 0.2]]
+    with pytest.raises(ValueError, match="GullLanding-v0"):
+        recheck_failures({**oracle, "env_id": "GullLanding-v0"}, sc, THOROUGH_OPTIONS, 1, solve)
+    with pytest.raises(ValueError, match="not episodes of scenario 's'"):
+        recheck_failures({**oracle, "episodes": [{**rows[1], "seed": 99}]}, sc, THOROUGH_OPTIONS, 1, solve)

@@ -28,6 +28,7 @@ __all__ = [
     "write_oracle",
     "load_warm_starts",
     "regret",
+    "recheck_failures",
     "ORACLE_FILES",
 ]
 
@@ -125,6 +126,43 @@ def run_oracle(
         "success_rate": float(success.mean()),
         "speed_median_mps": float(np.median(speed[success])) if success.any() else None,
     }
+
+
+def recheck_failures(
+    oracle: dict, sc: ScenarioData, opts: OracleOptions, workers: int | None = None, solve=None
+) -> list:
+    """Search again every episode that ``oracle`` (oracle.json's content) found nothing for.
+
+    Each failure of ``sc``'s episodes is solved with ``opts`` (say THOROUGH_OPTIONS), warm-started
+    from the failing program, in parallel on ``workers`` processes. Returns, per failure, {"seed",
+    "before": its row, "after": the new row}. A success in "after" means the first search was
+    incomplete there; none means only that this search found nothing either.
+    """
+    if oracle.get("env_id") != sc.env_id:
+        raise ValueError(f"oracle.json is of {oracle.get('env_id')!r}, the scenario of {sc.env_id!r}")
+    failed = [r for r in oracle["episodes"] if not r["success"]]
+    by_seed = {s.seed: s for s in episode_specs(sc, max(len(oracle["episodes"]), 1))}
+    missing = [r["seed"] for r in failed if r["seed"] not in by_seed]
+    if missing:
+        raise ValueError(f"oracle.json has seeds {missing[:5]} that are not episodes of scenario {sc.name!r}")
+    jobs = [
+        (
+            by_seed[r["seed"]],
+            oracle["objective"],
+            float(oracle.get("lambda", 0.0)),
+            opts,
+            [np.asarray(r["alpha_program"], dtype=np.float64)],
+        )
+        for r in failed
+    ]
+    solve = solve or _solve_one
+    workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
+    if workers <= 1:
+        rows = [solve(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            rows = list(pool.map(solve, jobs))
+    return [{"seed": r["seed"], "before": r, "after": a} for r, a in zip(failed, rows, strict=True)]
 
 
 def write_oracle(result: dict, out, force: bool = False) -> Path:

@@ -1,7 +1,7 @@
 """Search an oracle.json's failures again with the thorough settings: is the first search complete there?
 
 Usage: python scripts/oracle_recheck.py --oracle docs/data/oracle-v1/randomized/oracle.json \
-    --scenario randomized [--env-id GullLanding-v1] [--scenario-file F.yml] [--workers 2] \
+    --scenario randomized [--env-id GullLanding-v1] [--scenario-file F.yml] [--first N] [--workers 2] \
     [--out recheck.json [--force]]
 
 Each episode the file found nothing for is solved again with `gull oracle --thorough`'s settings
@@ -29,6 +29,7 @@ p.add_argument("--oracle", required=True, help="an oracle.json of gull oracle --
 p.add_argument("--scenario", help="the built-in scenario it was run on")
 p.add_argument("--scenario-file", help="or the scenario file it was run on")
 p.add_argument("--env-id", default="GullLanding-v1")
+p.add_argument("--first", type=int, default=None, help="only the failures among the file's first N episodes")
 p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
 p.add_argument("--out", default=None, help="write every failure's rows, before and after, as JSON")
 p.add_argument("--force", action="store_true")
@@ -38,6 +39,10 @@ if (a.scenario is None) == (a.scenario_file is None):
 if a.out:
     check_file_targets([a.out], a.force)
 oracle = json.loads(Path(a.oracle).read_text(encoding="utf-8"))
+if a.first is not None:
+    if a.first < 1:
+        p.error(f"--first must be a positive integer, got {a.first}")
+    oracle["episodes"] = oracle["episodes"][: a.first]
 sc = _oracle_scenario(a.scenario_file or a.scenario, a.env_id, a.scenario_file is not None)
 t0 = time.perf_counter()
 rows = recheck_failures(oracle, sc, THOROUGH_OPTIONS, a.workers)

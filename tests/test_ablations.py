@@ -20,6 +20,10 @@ CHANGED = {
     "ppo_v1_entlin02.yml": {"ent_coef": "lin_0.02"},
     "ppo_v1_gamma999.yml": {"gamma": 0.999},
     "ppo_v1_linlr.yml": {"learning_rate": "lin_3e-4"},
+    "ppo_v1_net128_acc40.yml": {
+        "env_kwargs": None,
+        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",
+    },
     "ppo_v1_net128_ent01.yml": {
         "ent_coef": 0.01,
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",

@@ -70,6 +70,16 @@ def _solve_one(args):
     return solve_episode(spec, objective, lam, opts, warm)
 
 
+def _solved(jobs: list, workers: int | None, solve=_solve_one):
+    """Each job's row, in job order, on ``workers`` processes (default every core; 1: in this one)."""
+    workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
+    if workers <= 1:
+        yield from map(solve, jobs)
+        return
+    with ProcessPoolExecutor(workers) as pool:
+        yield from pool.map(solve, jobs)
+
+
 def run_oracle(
     sc: ScenarioData,
     objective: str = "min_speed",
@@ -93,7 +103,6 @@ def run_oracle(
     specs = episode_specs(sc, 1 if sc.nominal else episodes)  # a nominal flight is solved once
     warm_by_seed = warm_by_seed or {}
     jobs = [(s, objective, lam, opts, warm_by_seed.get(s.seed, ())) for s in specs]
-    workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
     bar = tqdm(total=len(jobs), desc=f"oracle ({sc.name}, {objective})", unit="episode", disable=not progress)
     rows = []
     if scheduler is not None:
@@ -101,15 +110,10 @@ def run_oracle(
 
         bar.close()
         rows = map_chunks(_solve_one, jobs, scheduler, progress=progress)
-    elif workers <= 1:
-        for job in jobs:
-            rows.append(_solve_one(job))
-            bar.update()
     else:
-        with ProcessPoolExecutor(workers) as pool:
-            for row in pool.map(_solve_one, jobs):
-                rows.append(row)
-                bar.update()
+        for row in _solved(jobs, workers):
+            rows.append(row)
+            bar.update()
     bar.close()
     rows = rows * (episodes if sc.nominal else 1)
     success = np.array([r["success"] for r in rows])
@@ -155,13 +159,7 @@ def recheck_failures(
         )
         for r in failed
     ]
-    solve = solve or _solve_one
-    workers = min(len(jobs), workers or len(os.sched_getaffinity(0)))
-    if workers <= 1:
-        rows = [solve(j) for j in jobs]
-    else:
-        with ProcessPoolExecutor(workers) as pool:
-            rows = list(pool.map(solve, jobs))
+    rows = list(_solved(jobs, workers, solve or _solve_one))
     return [{"seed": r["seed"], "before": r, "after": a} for r, a in zip(failed, rows, strict=True)]
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "is_nominal",
     "search_warning",
     "nominal_program",
+    "accuracy_cost",
 ]
 
 ORACLE_LABEL = "Oracle (foresight, best found)"
@@ -323,3 +324,61 @@ def nominal_program(rec: OracleRecord | None, frame_dt_s: float):
         return None
     prog = np.asarray(rec.episodes[0]["alpha_program"], dtype=np.float64)
     return np.arange(prog.size) * frame_dt_s, prog, bool(rec.episodes[0]["success"])
+
+
+def accuracy_cost(
+    reference: OracleRecord,
+    narrowed: OracleRecord,
+    radius_m: float,
+    policies: dict | None = None,
+    *,
+    seed: int = BOOTSTRAP_SEED,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+) -> dict:
+    """What perching within ``radius_m`` of the top's centre costs, by the Oracle (foresight, best found).
+
+    ``reference``: the oracle of a scenario; ``narrowed``: the oracle of the same episodes (seeds)
+    in an env whose ``perch_radius_m`` is ``radius_m``. ``policies``: {name: episodes} of the
+    reference scenario (``gull evaluate``'s per-episode rows, with ``miss_m``).
+
+    - ``oracle``: :func:`compare_with_oracle` of the narrowed oracle's episodes against the
+      reference: its ``speed_regret_median_mps`` is the median speed that the narrowed perch costs
+      on the episodes both perch; ``lost_seeds``: perched in the reference, none found narrowed.
+    - per policy: its episodes as the narrowed env scores them (a success also needs
+      ``miss_m`` <= ``radius_m``: the path up to a perch that close is the same in both envs),
+      compared with the narrowed oracle; ``success_within_radius`` is their share of the
+      episodes both cover.
+    Both oracles are best found, so the cost is a difference of two search results, not a bound.
+    """
+    if not (isinstance(radius_m, (int, float)) and radius_m > 0):
+        raise ValueError(f"radius_m must be a positive number of metres, got {radius_m!r}")
+    if narrowed.env_id != reference.env_id:
+        raise ValueError(
+            f"{narrowed.path}: env_id {narrowed.env_id} is not the reference's {reference.env_id} "
+            f"({reference.path})"
+        )
+    for ep in narrowed.episodes:
+        miss = ep.get("miss_m")
+        if ep["success"] and _number(miss) and miss > radius_m:
+            raise ValueError(
+                f"{narrowed.path}: seed {ep['seed']} perched {miss:.4f} m from the centre, beyond "
+                f"radius_m {radius_m}: not an oracle of an env with perch_radius_m {radius_m}"
+            )
+    summary, rows = compare_with_oracle(
+        reference, list(narrowed.episodes), seed=seed, n_resamples=n_resamples
+    )
+    if summary["n_common"] == 0:
+        raise ValueError(f"{narrowed.path}: no episode (seed) in common with {reference.path}")
+    summary["lost_seeds"] = [r["seed"] for r in rows if r["oracle_success"] and not r["policy_success"]]
+    out = {"radius_m": float(radius_m), "oracle": summary, "policies": {}}
+    for name, episodes in (policies or {}).items():
+        scored = []
+        for k, ep in enumerate(episodes):
+            miss = ep.get("miss_m")
+            if ep["success"] and not _number(miss):
+                raise ValueError(f"{name}: episodes[{k}].miss_m must be a finite number, got {miss!r}")
+            scored.append({**ep, "success": bool(ep["success"]) and miss <= radius_m})
+        vs, _ = compare_with_oracle(narrowed, scored, seed=seed, n_resamples=n_resamples)
+        vs["success_within_radius"] = vs["policy_success_common"]  # over the episodes both cover
+        out["policies"][name] = vs
+    return out

@@ -38,6 +38,7 @@ def train(
     num_threads: int | None = None,
     allow_code: bool = False,
     env_id: str = ENV_ID,
+    demos: str | Path | None = None,
 ) -> Path:
     """Train ``algo`` from scratch on ``env_id``; save ``out`` (.zip) and ``out`` with .json (exact config).
 
@@ -60,8 +61,14 @@ def train(
 
     ``allow_code``: let the hyperparameter file name any ``env_wrapper`` class and a ``callback``
     (rl-zoo3's behaviour; this imports and runs code named in the file).
+
+    ``demos`` (SAC only): an oracle.json whose successful programs, replayed in the training env in
+    still air (:mod:`agents.demos`), are pinned in the replay buffer for the whole run. Their
+    replay is counted in ``wall_time_s``; the oracle's own solve time is not.
     """
     _check_args(algo, num_threads, env_id)
+    if demos is not None and algo != "sac":
+        raise ValueError(f"--demos: only SAC learns from a replay buffer, not {algo}")
     hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
@@ -93,6 +100,7 @@ def train(
             curve_args=(eval_every, eval_episodes, eval_scenario),
             allow_code=allow_code,
             env_id=env_id,
+            demos=demos,
         )
         config["hyperparams_file"] = f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file)
         if config["learning_curve"] is not None:
@@ -127,10 +135,20 @@ def _train_into(
     curve_args,
     allow_code=False,
     env_id=ENV_ID,
+    demos=None,
 ) -> dict:
     """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record."""
+    t0 = time.perf_counter()
+    demo_data, demo_record = (
+        (None, None) if demos is None else _load_demos(demos, env_kwargs, wrappers, env_id)
+    )
     venv = _make_vec_env(vec_env, int(hp.get("n_envs", 1)), env_kwargs, wrappers, seed, allow_code, env_id)
-    model = _make_model(algo, hp, venv, seed, verbose, tensorboard)
+    model = _make_model(algo, hp, venv, seed, verbose, tensorboard, pinned=demo_data is not None)
+    if demo_data is not None:
+        from .demos import prefill
+
+        demo_record["pinned_rows"] = prefill(model.replay_buffer, demo_data)
+    demo_s = time.perf_counter() - t0 if demo_data is not None else 0.0
     curve = None
     if curve_path is not None:
         curve = _curve_callback(algo, env_kwargs, wrappers, curve_path, *curve_args, env_id=env_id)
@@ -146,7 +164,8 @@ def _train_into(
         "env_id": env_id,
         "seed": seed,
         "timesteps": n_timesteps,
-        "wall_time_s": wall,
+        "wall_time_s": wall + demo_s,
+        "demos": demo_record,
         "hyperparams_file": None,
         "hyperparams": hp,
         "env_kwargs": env_kwargs,
@@ -174,11 +193,34 @@ def _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id=ENV_ID) -
     scenario_kwargs(eval_scenario, env_id)
 
 
-def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard):
+def _load_demos(path, env_kwargs: dict, wrappers, env_id: str):
+    """(DemoTransitions, their record for the model's .json) from the oracle.json ``path``."""
+    from .demos import check_demo_seeds, demo_transitions, still_air
+    from .oracle_compare import load_oracle
+
+    rec = load_oracle(path)
+    check_demo_seeds([ep["seed"] for ep in rec.episodes], env_id, str(path))
+    replay_kwargs = still_air(env_kwargs)
+    data = demo_transitions(rec, replay_kwargs, wrappers, env_id)
+    return data, {
+        "file": str(path),
+        "sha256": _sha256(Path(path)),
+        "episodes": len(data.seeds),
+        "transitions": len(data),
+        "replay_env_kwargs": replay_kwargs,
+    }
+
+
+def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard, pinned: bool = False):
     import stable_baselines3 as sb3
 
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
     n_actions = int(np.prod(venv.action_space.shape))
+    extra = {}
+    if pinned:
+        from .demos import PinnedReplayBuffer
+
+        extra["replay_buffer_class"] = PinnedReplayBuffer
     return cls(
         hp["policy"],
         venv,
@@ -187,6 +229,7 @@ def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard)
         tensorboard_log=tensorboard,
         device="cpu",
         **algo_kwargs(hp, algo, n_actions),
+        **extra,
     )
 
 

@@ -51,6 +51,7 @@ def _cmd_train(args) -> int:
         eval_scenario=args.eval_scenario,
         num_threads=args.num_threads,
         allow_code=args.allow_code,
+        demos=args.demos,
     )
     for path in [paths] if seeds is None else paths:
         meta = path.with_suffix(".json")
@@ -178,6 +179,13 @@ def _add_train(sub, scenarios) -> None:
         metavar="N",
         help="PyTorch threads (default: 1, faster for these small networks, unless OMP_NUM_THREADS "
         "or MKL_NUM_THREADS is set)",
+    )
+    p.add_argument(
+        "--demos",
+        default=None,
+        metavar="ORACLE_JSON",
+        help="SAC only: pin the successful programs of this oracle.json, replayed in the training env "
+        "in still air, in the replay buffer (agents/demos.py)",
     )
     _add_allow_code(p, "--conf-file")
     p.add_argument("--force", action="store_true", help="replace an existing model file")

@@ -1,0 +1,121 @@
+"""agents.demos and `gull train --demos`: programs replayed as transitions, pinned in SAC's buffer."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import gull_env  # noqa: F401  (registers the envs)
+from agents.demos import PinnedReplayBuffer, check_demo_seeds, demo_transitions, prefill, still_air
+from agents.evaluation import evaluate
+from agents.hyperparams import load_hyperparams
+from agents.oracle_compare import load_oracle
+from agents.scenarios import Scenario
+from gull_env.cli import main
+
+V1 = "GullLanding-v1"
+SAC_V1 = load_hyperparams("sac", env_id=V1)
+TRAIN_KWARGS = dict(SAC_V1["env_kwargs"])
+WRAPPERS = SAC_V1["env_wrapper"]
+DEMO_SEED = 70000  # none of the evaluation scenarios' seeds
+
+
+@pytest.fixture(scope="module")
+def flare_record(tmp_path_factory):
+    """The flare policy's episodes from the training starts in still air, written as an oracle.json."""
+    tmp = tmp_path_factory.mktemp("demos")
+    sc = Scenario("train_still", V1, DEMO_SEED, 8, env_kwargs=still_air(TRAIN_KWARGS))
+    evaluate(tmp / "ev", ["flare"], [sc], 8, env_id=V1, progress=False, figures=False)
+    rec = json.loads((tmp / "ev" / "episodes" / "flare.train_still.json").read_text())
+    assert any(ep["success"] for ep in rec["episodes"]) and not all(ep["success"] for ep in rec["episodes"])
+    oracle = {"env_id": V1, "scenario": "train_still", "first_seed": DEMO_SEED, "episodes": rec["episodes"]}
+    path = tmp / "oracle.json"
+    path.write_text(json.dumps(oracle))
+    return path, rec["episodes"]
+
+
+def test_still_air_drops_every_wind_key_and_keeps_the_rest():
+    kw = still_air(TRAIN_KWARGS)
+    assert not {"wind_random_mps", "turbulence", "gust_range_mps"} & set(kw)
+    assert kw["reward_weights"] == TRAIN_KWARGS["reward_weights"]
+    assert kw["init_speed_frac"] == TRAIN_KWARGS["init_speed_frac"]
+
+
+def test_demos_are_the_successful_episodes_as_the_agent_sees_them(flare_record):
+    path, episodes = flare_record
+    demos = demo_transitions(load_oracle(path), still_air(TRAIN_KWARGS), WRAPPERS, V1)
+    wins = [ep for ep in episodes if ep["success"]]
+    assert demos.seeds == [ep["seed"] for ep in wins]
+    assert len(demos) == sum(len(ep["alpha_program"]) for ep in wins)  # one transition per frame
+    assert demos.dones.sum() == len(wins) and demos.dones[-1] == 1.0  # each ends on its perch
+    assert np.all(np.abs(demos.actions) <= 1.0)  # in the rescaled action space
+    # within an episode the next observation is the following step's observation
+    ends = np.flatnonzero(demos.dones)
+    inner = np.setdiff1d(np.arange(len(demos) - 1), ends)
+    assert np.array_equal(demos.next_obs[inner], demos.obs[inner + 1])
+    # the last reward holds the training's success term (weight 50) on top of the others
+    assert demos.rewards[ends[0]] > 40.0
+
+
+def test_a_demo_that_does_not_replay_is_refused_by_file_and_seed(flare_record, tmp_path):
+    path, episodes = flare_record
+    data = json.loads(path.read_text())
+    k = next(i for i, ep in enumerate(data["episodes"]) if ep["success"])
+    data["episodes"][k]["touchdown_speed_mps"] += 0.01
+    bad = tmp_path / "oracle.json"
+    bad.write_text(json.dumps(data))
+    with pytest.raises(
+        ValueError, match=f"oracle.json: seed {data['episodes'][k]['seed']} replays as perched"
+    ):
+        demo_transitions(load_oracle(bad), still_air(TRAIN_KWARGS), WRAPPERS, V1)
+    with pytest.raises(ValueError, match="replays as"):  # with the wind on, the starts differ
+        demo_transitions(load_oracle(path), TRAIN_KWARGS, WRAPPERS, V1)
+
+
+def test_demo_seeds_of_an_evaluation_scenario_are_refused():
+    check_demo_seeds([DEMO_SEED, DEMO_SEED + 199], V1, "f.json")
+    with pytest.raises(ValueError, match="f.json: seeds \\[10005\\] are episodes of the randomized"):
+        check_demo_seeds([DEMO_SEED, 10005], V1, "f.json")
+
+
+def test_the_pinned_rows_survive_the_buffer_wrapping_around():
+    import gymnasium as gym
+
+    obs_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+    act_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+    buf = PinnedReplayBuffer(20, obs_space, act_space, device="cpu", n_envs=2)  # 10 rows of 2
+    from agents.demos import DemoTransitions
+
+    n = 5  # 3 rows, the last completed from the first demo
+    demos = DemoTransitions(
+        np.full((n, 2), 0.5), np.full((n, 1), 0.25), np.arange(n), np.full((n, 2), 0.5), np.zeros(n), [1]
+    )
+    assert prefill(buf, demos) == 3
+    assert buf.rewards[:3].ravel().tolist() == [0, 1, 2, 3, 4, 0]
+    for _ in range(25):  # more than the buffer holds
+        buf.add(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 1)), np.full(2, -1.0), np.zeros(2), [{}, {}])
+    assert buf.full and buf.rewards[:3].ravel().tolist() == [0, 1, 2, 3, 4, 0]
+    assert np.all(buf.rewards[3:] == -1.0)
+    with pytest.raises(ValueError, match="must be empty"):
+        prefill(buf, demos)
+    small = PinnedReplayBuffer(8, obs_space, act_space, device="cpu", n_envs=2)  # 4 rows
+    with pytest.raises(ValueError, match="take 3 of 4 rows"):
+        prefill(small, demos)
+
+
+def test_gull_train_with_demos_records_them_and_refuses_ppo(flare_record, tmp_path, capsys):
+    path, episodes = flare_record
+    out = tmp_path / "sac.zip"
+    args = ["train", "--algo", "sac", "--env-id", V1, "--timesteps", "300", "--no-progress"]
+    assert main([*args, "--demos", str(path), "--out", str(out)]) == 0
+    rec = json.loads(out.with_suffix(".json").read_text())["demos"]
+    wins = [ep for ep in episodes if ep["success"]]
+    assert rec["episodes"] == len(wins) and rec["transitions"] == sum(len(ep["alpha_program"]) for ep in wins)
+    assert rec["pinned_rows"] == math.ceil(rec["transitions"] / SAC_V1["n_envs"])
+    assert "turbulence" not in rec["replay_env_kwargs"] and len(rec["sha256"]) == 64
+    capsys.readouterr()
+    ppo = ["train", "--algo", "ppo", "--env-id", V1, "--timesteps", "64", "--demos", str(path)]
+    assert main([*ppo, "--out", str(tmp_path / "ppo.zip"), "--no-progress"]) == 2
+    assert "--demos: only SAC learns from a replay buffer, not ppo" in capsys.readouterr().err
+    assert not (tmp_path / "ppo.zip").exists()

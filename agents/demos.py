@@ -161,11 +161,13 @@ class PinnedReplayBuffer(ReplayBuffer):
             self.pos = self.pinned_rows
 
 
-def prefill(buffer: PinnedReplayBuffer, demos: DemoTransitions) -> int:
-    """Put ``demos`` in the buffer's first rows, pinned (each row holds one transition per env).
+def prefill(buffer: PinnedReplayBuffer, demos: DemoTransitions, pin: bool = True) -> int:
+    """Put ``demos`` in the buffer's first rows (each row holds one transition per env).
 
-    Every transition is stored at least once; the last row is completed from the first demos. The
-    number of pinned rows is returned; ValueError if they would take half the buffer or more.
+    Every transition is stored at least once; the last row is completed from the first demos. With
+    ``pin`` they are never overwritten; without, the online transitions overwrite them once the
+    buffer is full, as any old transition. The number of rows is returned; ValueError if they would
+    take half the buffer or more.
     """
     if buffer.pos != 0 or buffer.full:
         raise ValueError("prefill: the replay buffer must be empty")
@@ -185,5 +187,5 @@ def prefill(buffer: PinnedReplayBuffer, demos: DemoTransitions) -> int:
     buffer.dones[:rows] = demos.dones[idx].reshape(shape)
     buffer.timeouts[:rows] = 0.0
     buffer.pos = rows
-    buffer.pinned_rows = rows
+    buffer.pinned_rows = rows if pin else 0
     return rows

@@ -39,6 +39,7 @@ def train(
     allow_code: bool = False,
     env_id: str = ENV_ID,
     demos: str | Path | None = None,
+    pin_demos: bool = True,
 ) -> Path:
     """Train ``algo`` from scratch on ``env_id``; save ``out`` (.zip) and ``out`` with .json (exact config).
 
@@ -63,12 +64,15 @@ def train(
     (rl-zoo3's behaviour; this imports and runs code named in the file).
 
     ``demos`` (SAC only): an oracle.json whose successful programs, replayed in the training env in
-    still air (:mod:`agents.demos`), are pinned in the replay buffer for the whole run. Their
-    replay is counted in ``wall_time_s``; the oracle's own solve time is not.
+    still air (:mod:`agents.demos`), are put in the replay buffer first, pinned there for the
+    whole run (``pin_demos=False``: overwritten once the buffer is full). Their replay is counted
+    in ``wall_time_s``; the oracle's own solve time is not.
     """
     _check_args(algo, num_threads, env_id)
     if demos is not None and algo != "sac":
         raise ValueError(f"--demos: only SAC learns from a replay buffer, not {algo}")
+    if not pin_demos and demos is None:
+        raise ValueError("--unpin-demos needs --demos")
     hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
@@ -101,6 +105,7 @@ def train(
             allow_code=allow_code,
             env_id=env_id,
             demos=demos,
+            pin_demos=pin_demos,
         )
         config["hyperparams_file"] = f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file)
         if config["learning_curve"] is not None:
@@ -136,6 +141,7 @@ def _train_into(
     allow_code=False,
     env_id=ENV_ID,
     demos=None,
+    pin_demos=True,
 ) -> dict:
     """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record."""
     t0 = time.perf_counter()
@@ -147,7 +153,8 @@ def _train_into(
     if demo_data is not None:
         from .demos import prefill
 
-        demo_record["pinned_rows"] = prefill(model.replay_buffer, demo_data)
+        demo_record["rows"] = prefill(model.replay_buffer, demo_data, pin=pin_demos)
+        demo_record["pinned"] = bool(pin_demos)
     demo_s = time.perf_counter() - t0 if demo_data is not None else 0.0
     curve = None
     if curve_path is not None:

@@ -52,6 +52,7 @@ def _cmd_train(args) -> int:
         num_threads=args.num_threads,
         allow_code=args.allow_code,
         demos=args.demos,
+        pin_demos=not args.unpin_demos,
     )
     for path in [paths] if seeds is None else paths:
         meta = path.with_suffix(".json")
@@ -186,6 +187,11 @@ def _add_train(sub, scenarios) -> None:
         metavar="ORACLE_JSON",
         help="SAC only: pin the successful programs of this oracle.json, replayed in the training env "
         "in still air, in the replay buffer (agents/demos.py)",
+    )
+    p.add_argument(
+        "--unpin-demos",
+        action="store_true",
+        help="with --demos: let the online transitions overwrite them once the buffer is full",
     )
     _add_allow_code(p, "--conf-file")
     p.add_argument("--force", action="store_true", help="replace an existing model file")

@@ -99,6 +99,15 @@ def test_the_pinned_rows_survive_the_buffer_wrapping_around():
     assert np.all(buf.rewards[3:] == -1.0)
     with pytest.raises(ValueError, match="must be empty"):
         prefill(buf, demos)
+    loose = PinnedReplayBuffer(20, obs_space, act_space, device="cpu", n_envs=2)
+    assert prefill(loose, demos, pin=False) == 3 and loose.rewards[:3].ravel().tolist() == [0, 1, 2, 3, 4, 0]
+    for _ in range(7):  # up to the end of the buffer: the demos are still there
+        loose.add(
+            np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 1)), np.full(2, -1.0), np.zeros(2), [{}, {}]
+        )
+    assert loose.full and loose.pos == 0 and loose.rewards[0, 0] == 0
+    loose.add(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 1)), np.full(2, -1.0), np.zeros(2), [{}, {}])
+    assert loose.rewards[0].tolist() == [-1.0, -1.0] and loose.rewards[1, 0] == 2  # overwritten in order
     small = PinnedReplayBuffer(8, obs_space, act_space, device="cpu", n_envs=2)  # 4 rows
     with pytest.raises(ValueError, match="take 3 of 4 rows"):
         prefill(small, demos)
@@ -112,10 +121,12 @@ def test_gull_train_with_demos_records_them_and_refuses_ppo(flare_record, tmp_pa
     rec = json.loads(out.with_suffix(".json").read_text())["demos"]
     wins = [ep for ep in episodes if ep["success"]]
     assert rec["episodes"] == len(wins) and rec["transitions"] == sum(len(ep["alpha_program"]) for ep in wins)
-    assert rec["pinned_rows"] == math.ceil(rec["transitions"] / SAC_V1["n_envs"])
+    assert rec["rows"] == math.ceil(rec["transitions"] / SAC_V1["n_envs"]) and rec["pinned"] is True
     assert "turbulence" not in rec["replay_env_kwargs"] and len(rec["sha256"]) == 64
     capsys.readouterr()
     ppo = ["train", "--algo", "ppo", "--env-id", V1, "--timesteps", "64", "--demos", str(path)]
     assert main([*ppo, "--out", str(tmp_path / "ppo.zip"), "--no-progress"]) == 2
     assert "--demos: only SAC learns from a replay buffer, not ppo" in capsys.readouterr().err
+    assert main([*args, "--unpin-demos", "--out", str(tmp_path / "x.zip")]) == 2
+    assert "--unpin-demos needs --demos" in capsys.readouterr().err
     assert not (tmp_path / "ppo.zip").exists()

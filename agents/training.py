@@ -45,34 +45,23 @@ def train(
 
     The hyperparameters are the ``env_id`` entry of ``conf_file`` (default agents/hyperparams/ALGO.yml).
 
-    ``eval_every``: every that many timesteps, evaluate the current model deterministically
-    on the first ``eval_episodes`` episodes of ``eval_scenario`` and append a row to
-    ``out`` with suffix .curve.csv (a diagnostic learning curve: it does not change the
-    training, and its time is left out of ``wall_time_s``).
+    ``eval_every``: every that many timesteps, evaluate the current model deterministically on the first
+    ``eval_episodes`` episodes of ``eval_scenario`` and append a row to ``out`` with suffix .curve.csv
+    (a diagnostic learning curve: it does not change the training; its time is not in ``wall_time_s``).
 
-    ``num_threads``: PyTorch's intra-op threads (rl-zoo3's ``--num-threads``); None: one,
-    unless OMP_NUM_THREADS or MKL_NUM_THREADS is set (:mod:`agents.torch_threads`). The
-    thread count can change the last bits of the float sums, so the count used is recorded
-    in the JSON.
+    ``num_threads``: PyTorch's intra-op threads (rl-zoo3's ``--num-threads``); None: one, unless
+    OMP_NUM_THREADS or MKL_NUM_THREADS is set (:mod:`agents.torch_threads`). The thread count can
+    change the last bits of the float sums, so the count used is recorded in the JSON.
 
-    ``vec_env``: "batched" collects through :class:`agents.sb3_vec_env.BatchedAgentVecEnv` (one
-    kernel call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both
-    give the same episodes, hence the same model. "auto" picks "batched" when the wrapper
-    chain allows it.
+    ``vec_env``: "batched" collects through :class:`agents.sb3_vec_env.BatchedAgentVecEnv` (one kernel
+    call per step), "dummy" through SB3's ``make_vec_env`` (what rl-zoo3 does); both give the same
+    episodes, hence the same model. "auto" picks "batched" when the wrapper chain allows it.
 
-    ``allow_code``: let the hyperparameter file name any ``env_wrapper`` class and a ``callback``
-    (rl-zoo3's behaviour; this imports and runs code named in the file).
-
-    ``demos`` (SAC only): an oracle.json whose successful programs, replayed in the training env in
-    still air (:mod:`agents.demos`), are put in the replay buffer first, pinned there for the
-    whole run (``pin_demos=False``: overwritten once the buffer is full). Their replay is counted
-    in ``wall_time_s``; the oracle's own solve time is not.
+    ``allow_code``: let the hyperparameter file name any ``env_wrapper`` class and a ``callback`` (rl-zoo3's
+    behaviour: it runs code named in the file). ``demos`` (SAC): an oracle.json whose programs go first
+    into the replay buffer (:mod:`agents.demos`), pinned (``pin_demos=False``: overwritten once it is full).
     """
-    _check_args(algo, num_threads, env_id)
-    if demos is not None and algo != "sac":
-        raise ValueError(f"--demos: only SAC learns from a replay buffer, not {algo}")
-    if not pin_demos and demos is None:
-        raise ValueError("--unpin-demos needs --demos")
+    _check_args(algo, num_threads, env_id, demos, pin_demos)
     hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
     env_kwargs = dict(hp.get("env_kwargs") or {})
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
@@ -104,8 +93,7 @@ def train(
             curve_args=(eval_every, eval_episodes, eval_scenario),
             allow_code=allow_code,
             env_id=env_id,
-            demos=demos,
-            pin_demos=pin_demos,
+            demos=(demos, pin_demos),
         )
         config["hyperparams_file"] = f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file)
         if config["learning_curve"] is not None:
@@ -114,12 +102,16 @@ def train(
     return out
 
 
-def _check_args(algo: str, num_threads, env_id: str) -> None:
-    """The arguments checked before any file is read: the algorithm, the thread count, the env id."""
+def _check_args(algo: str, num_threads, env_id: str, demos=None, pin_demos: bool = True) -> None:
+    """The arguments checked before any file is read: algorithm, thread count, env id, demos."""
     check_algo(algo)
     if num_threads is not None:
         check_positive_int("--num-threads", num_threads)
     vector_env_class(env_id)  # a registered GullLanding env id
+    if demos is not None and algo != "sac":
+        raise ValueError(f"--demos: only SAC learns from a replay buffer, not {algo}")
+    if not pin_demos and demos is None:
+        raise ValueError("--unpin-demos needs --demos")
 
 
 def _train_into(
@@ -140,11 +132,14 @@ def _train_into(
     curve_args,
     allow_code=False,
     env_id=ENV_ID,
-    demos=None,
-    pin_demos=True,
+    demos=(None, True),
 ) -> dict:
-    """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record."""
+    """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record.
+
+    ``demos``: (oracle.json or None, pinned); their replay is counted in ``wall_time_s``.
+    """
     t0 = time.perf_counter()
+    demos, pin_demos = demos
     demo_data, demo_record = (
         (None, None) if demos is None else _load_demos(demos, env_kwargs, wrappers, env_id)
     )

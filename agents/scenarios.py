@@ -39,6 +39,7 @@ __all__ = [
     "parse_scenario",
     "resolve_scenario",
     "select_scenarios",
+    "oracle_scenario",
 ]
 
 #: the built-in scenario files, one folder per env id
@@ -233,6 +234,16 @@ def resolve_scenario(scenario, env_id: str | None = None) -> Scenario:
             "(a file of your own: --scenario-file)"
         )
     return known[scenario]
+
+
+def oracle_scenario(name_or_file, env_id: str, is_file: bool):
+    """A built-in scenario name (``is_file`` False) or a scenario file, as the oracle's plain data
+    (:class:`gull_env.control.oracle_run.ScenarioData`): what `gull oracle --scenario` and
+    ``--scenario-file`` run."""
+    from gull_env.control.oracle_run import ScenarioData
+
+    sc = resolve_scenario(load_scenario_file(name_or_file) if is_file else name_or_file, env_id)
+    return ScenarioData(sc.name, sc.env_id, sc.seed, sc.episodes, sc.kwargs(), sc.options() or {})
 
 
 def select_scenarios(names=None, files=(), env_id: str | None = None) -> tuple[str, list[Scenario]]:

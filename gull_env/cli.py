@@ -274,13 +274,10 @@ def _add_allow_code(p, what: str) -> None:
 
 
 def _oracle_scenario(name_or_file, env_id, is_file):
-    """A scenario name or file for `gull oracle`, resolved by agents.scenarios, as plain data."""
-    from agents.scenarios import load_scenario_file, resolve_scenario
+    """`gull oracle`'s scenario: :func:`agents.scenarios.oracle_scenario` (imported when used)."""
+    from agents.scenarios import oracle_scenario
 
-    from .control.oracle_run import ScenarioData
-
-    sc = resolve_scenario(load_scenario_file(name_or_file) if is_file else name_or_file, env_id)
-    return ScenarioData(sc.name, sc.env_id, sc.seed, sc.episodes, sc.kwargs(), sc.options() or {})
+    return oracle_scenario(name_or_file, env_id, is_file)
 
 
 def build_parser() -> argparse.ArgumentParser:

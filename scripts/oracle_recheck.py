@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gull_env.cli import _oracle_scenario  # noqa: E402
+from agents.scenarios import oracle_scenario  # noqa: E402
 from gull_env.control.oracle import THOROUGH_OPTIONS  # noqa: E402
 from gull_env.control.oracle_run import recheck_failures  # noqa: E402
 from gull_env.core.outputs import check_file_targets, write_json  # noqa: E402
@@ -43,7 +43,7 @@ if a.first is not None:
     if a.first < 1:
         p.error(f"--first must be a positive integer, got {a.first}")
     oracle["episodes"] = oracle["episodes"][: a.first]
-sc = _oracle_scenario(a.scenario_file or a.scenario, a.env_id, a.scenario_file is not None)
+sc = oracle_scenario(a.scenario_file or a.scenario, a.env_id, a.scenario_file is not None)
 t0 = time.perf_counter()
 rows = recheck_failures(oracle, sc, THOROUGH_OPTIONS, a.workers)
 found = [r for r in rows if r["after"]["success"]]

@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import gull_env.control.oracle_nlp as onlp  # noqa: E402
 import gull_env.control.oracle_solve as osolve  # noqa: E402
-from gull_env.cli import _oracle_scenario  # noqa: E402
+from agents.scenarios import oracle_scenario  # noqa: E402
 from gull_env.control.oracle import DEFAULT_OPTIONS, solve_episode  # noqa: E402
 from gull_env.control.oracle_episode import EpisodeSpec  # noqa: E402
 from gull_env.control.oracle_model import casadi  # noqa: E402
@@ -79,7 +79,7 @@ osolve.nlp_of = compiled_nlp
 if a.scenario == "nominal":
     specs = [EpisodeSpec("GullLanding-v1", {}, None, {"nominal": True})] * a.episodes
 else:
-    specs = episode_specs(_oracle_scenario(a.scenario, "GullLanding-v1", False), a.episodes)
+    specs = episode_specs(oracle_scenario(a.scenario, "GullLanding-v1", False), a.episodes)
 c0 = time.process_time()
 for spec in specs:
     r = solve_episode(spec, "min_speed", opts=DEFAULT_OPTIONS)

@@ -325,3 +325,21 @@ def test_held_out_files_load_and_share_no_seed_with_training_or_the_built_ins():
         seeds = set(range(sc.seed, sc.seed + 1000))
         assert not seeds & taken, path.name
         taken |= seeds
+
+
+def test_oracle_scenario_is_the_scenario_as_the_oracles_plain_data(tmp_path):
+    from agents.scenarios import oracle_scenario, resolve_scenario
+
+    sc = resolve_scenario("windy", "GullLanding-v1")
+    data = oracle_scenario("windy", "GullLanding-v1", False)
+    assert (data.name, data.env_id, data.seed, data.episodes) == ("windy", sc.env_id, sc.seed, sc.episodes)
+    assert data.env_kwargs == sc.kwargs() and data.reset_options == (sc.options() or {})
+    f = tmp_path / "narrow.yml"
+    f.write_text("env_id: GullLanding-v1\nseed: 77\nepisodes: 3\nenv_kwargs:\n  perch_radius_m: 0.05\n")
+    data = oracle_scenario(str(f), "GullLanding-v1", True)
+    assert (data.name, data.seed, data.episodes, data.env_kwargs) == (
+        "narrow",
+        77,
+        3,
+        {"perch_radius_m": 0.05},
+    )

@@ -130,3 +130,17 @@ def test_gull_train_with_demos_records_them_and_refuses_ppo(flare_record, tmp_pa
     assert main([*args, "--unpin-demos", "--out", str(tmp_path / "x.zip")]) == 2
     assert "--unpin-demos needs --demos" in capsys.readouterr().err
     assert not (tmp_path / "ppo.zip").exists()
+
+
+def test_the_committed_demos_share_no_seed_with_any_evaluation_file():
+    from pathlib import Path
+
+    from agents.scenarios import builtin_scenarios, load_scenario_file
+
+    root = Path(__file__).resolve().parents[1]
+    rec = load_oracle(root / "agents" / "demo_data" / "v1_train_still_r0.03" / "oracle.json")
+    seeds = {ep["seed"] for ep in rec.episodes}
+    assert len(seeds) == 200 and rec.env_id == V1
+    files = [load_scenario_file(p) for p in sorted((root / "agents" / "held_out").glob("*.yml"))]
+    for sc in [*builtin_scenarios(V1).values(), *files]:
+        assert not seeds & set(range(sc.seed, sc.seed + 1000)), sc.name

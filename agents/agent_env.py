@@ -11,7 +11,15 @@ import importlib
 
 from gull_env import ENV_ID
 
-__all__ = ["DEFAULT_WRAPPERS", "SAFE_WRAPPER_MODULES", "wrapper_chain", "make_agent_env", "vector_env_class"]
+__all__ = [
+    "DEFAULT_WRAPPERS",
+    "SAFE_WRAPPER_MODULES",
+    "WIND_KEYS",
+    "still_air",
+    "wrapper_chain",
+    "make_agent_env",
+    "vector_env_class",
+]
 
 
 #: the committed agents' chain; add "agents.wrappers.AccelerationObservation" before
@@ -20,6 +28,26 @@ DEFAULT_WRAPPERS = [
     {"gymnasium.wrappers.RescaleAction": {"min_action": -1.0, "max_action": 1.0}},
     "agents.wrappers.ScaledObservation",
 ]
+#: the env keywords that make wind (steady, random, turbulence, gusts)
+WIND_KEYS = (
+    "wind_mps",
+    "wind_random_mps",
+    "turbulence",
+    "turbulence_intensity",
+    "gust_mps",
+    "gust_start_s",
+    "gust_length_s",
+    "gust_range_mps",
+    "gust_start_range_s",
+    "gust_length_range_s",
+)
+
+
+def still_air(env_kwargs: dict) -> dict:
+    """``env_kwargs`` without the wind keys (:data:`WIND_KEYS`)."""
+    return {k: v for k, v in env_kwargs.items() if k not in WIND_KEYS}
+
+
 #: the modules whose public ``gymnasium.Wrapper`` classes an ``env_wrapper`` may name without allow_code
 SAFE_WRAPPER_MODULES = ("agents.wrappers", "gymnasium.wrappers")
 

@@ -25,10 +25,14 @@ def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario
             super().__init__()
             self.make_policy, self.path, self.every = make_policy, Path(path), every
             self.episodes, self.scenario, self.eval_time_s, self._last = episodes, scenario, 0.0, None
+            self._t0 = None
 
         def _on_training_start(self) -> None:
-            self.path.write_text("timesteps,train_wall_time_s,success_rate,miss_median_m,speed_median_mps\n")
-            self._t0 = time.perf_counter()
+            if self._t0 is None:  # a curriculum's later phase (a second learn call) goes on with the curve
+                self.path.write_text(
+                    "timesteps,train_wall_time_s,success_rate,miss_median_m,speed_median_mps\n"
+                )
+                self._t0 = time.perf_counter()
             self._next = (self.num_timesteps // self.every + 1) * self.every
             self._due = False
 

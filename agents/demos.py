@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
 
+from .agent_env import WIND_KEYS, still_air
+
 __all__ = [
     "WIND_KEYS",
     "DemoTransitions",
@@ -30,24 +32,6 @@ __all__ = [
 
 #: the replayed touchdown speed must match the oracle's within this [m/s]
 SPEED_TOL_MPS = 1e-3
-#: the env keywords that make wind (steady, random, turbulence, gusts)
-WIND_KEYS = (
-    "wind_mps",
-    "wind_random_mps",
-    "turbulence",
-    "turbulence_intensity",
-    "gust_mps",
-    "gust_start_s",
-    "gust_length_s",
-    "gust_range_mps",
-    "gust_start_range_s",
-    "gust_length_range_s",
-)
-
-
-def still_air(env_kwargs: dict) -> dict:
-    """``env_kwargs`` without the wind keys (:data:`WIND_KEYS`)."""
-    return {k: v for k, v in env_kwargs.items() if k not in WIND_KEYS}
 
 
 def check_demo_seeds(seeds, env_id: str, source: str, n_episodes: int = 1000) -> None:

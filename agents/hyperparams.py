@@ -30,6 +30,8 @@ __all__ = [
     "parse_policy_kwargs",
     "ZOO_KEYS",
     "UNSUPPORTED_KEYS",
+    "GULL_KEYS",
+    "still_air_fraction",
 ]
 
 ALGOS = ("ppo", "sac")
@@ -39,6 +41,9 @@ ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "noi
 #: rl-zoo3's keys that `gull train` does not apply (``callback`` would also import code named in
 #: the file): accepted only with a false value, so that no model records a setting it never had
 UNSUPPORTED_KEYS = ("normalize", "frame_stack", "callback")
+#: `gull train`'s own keys (not rl-zoo3's: a file with them is for `gull train` only).
+#: ``still_air_fraction``: a curriculum, the first fraction of the steps in still air
+GULL_KEYS = ("still_air_fraction",)
 #: SB3 constructor arguments that `gull train` sets itself, with where to set them
 _SET_BY_TRAIN = {
     "seed": "--seed",
@@ -113,6 +118,9 @@ def check_hyperparams(hp: dict, algo: str, where: str, *, allow_code: bool = Fal
     for key, value in hp.items():
         if key in ZOO_KEYS:
             continue
+        if key in GULL_KEYS:
+            still_air_fraction({key: value}, where)
+            continue
         if key in UNSUPPORTED_KEYS:
             if value:
                 raise ValueError(
@@ -144,7 +152,7 @@ def _check_value(key, value, where: str) -> None:
 
 
 def _suggestion(key: str, sb3_args: list[str]) -> str:
-    known = [*sb3_args, *ZOO_KEYS, *UNSUPPORTED_KEYS]
+    known = [*sb3_args, *ZOO_KEYS, *UNSUPPORTED_KEYS, *GULL_KEYS]
     close = difflib.get_close_matches(str(key), known, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return f" (neither an SB3 argument nor an rl-zoo3 key that gull train reads){hint}"
@@ -165,7 +173,7 @@ def check_policy(hp: dict, algo: str, where: str) -> str:
 def algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
     """The SB3 constructor's keyword arguments from the hyperparameters ``hp`` (checked first)."""
     check_hyperparams(hp, algo, "hyperparameters")
-    skip = {*ZOO_KEYS, *UNSUPPORTED_KEYS}
+    skip = {*ZOO_KEYS, *UNSUPPORTED_KEYS, *GULL_KEYS}
     kw = {k: v for k, v in hp.items() if k not in skip}
     for key in ("policy_kwargs", "replay_buffer_kwargs"):
         if isinstance(kw.get(key), str):  # rl-zoo3 writes them as Python expressions
@@ -182,6 +190,17 @@ def algo_kwargs(hp: dict, algo: str, n_actions: int) -> dict:
     if noise is not None:
         kw["action_noise"] = noise
     return kw
+
+
+def still_air_fraction(hp: dict, where: str = "hyperparameters") -> float | None:
+    """``still_air_fraction`` of ``hp`` (None without it): a number in (0, 1), the share of the steps
+    trained first in still air (the env_kwargs without their wind keys); ValueError naming ``where``."""
+    value = hp.get("still_air_fraction")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value < 1.0:
+        raise ValueError(f"{where}: still_air_fraction must be a number in (0, 1), got {value!r}")
+    return float(value)
 
 
 #: keys that rl-zoo3 lets be written "lin_<initial value>" (a linear decay to 0 over training)

@@ -11,9 +11,16 @@ import numpy as np
 from gull_env.core.checks import check_positive_int
 from gull_env.core.outputs import check_file_targets, dumps_json, staged_files
 
-from .agent_env import DEFAULT_WRAPPERS, make_agent_env, vector_env_class, wrapper_chain
+from .agent_env import DEFAULT_WRAPPERS, make_agent_env, still_air, vector_env_class, wrapper_chain
 from .callbacks import EntropyScheduleCallback
-from .hyperparams import ENV_ID, algo_kwargs, check_algo, entropy_schedule_start, load_hyperparams
+from .hyperparams import (
+    ENV_ID,
+    algo_kwargs,
+    check_algo,
+    entropy_schedule_start,
+    load_hyperparams,
+    still_air_fraction,
+)
 from .loading import agent_policy
 from .torch_threads import torch_threads
 
@@ -143,8 +150,17 @@ def _train_into(
     demo_data, demo_record = (
         (None, None) if demos is None else _load_demos(demos, env_kwargs, wrappers, env_id)
     )
-    venv = _make_vec_env(vec_env, int(hp.get("n_envs", 1)), env_kwargs, wrappers, seed, allow_code, env_id)
+    n_envs, frac = int(hp.get("n_envs", 1)), still_air_fraction(hp)
+    venv = _make_vec_env(vec_env, n_envs, env_kwargs, wrappers, seed, allow_code, env_id)
     model = _make_model(algo, hp, venv, seed, verbose, tensorboard, pinned=demo_data is not None)
+    later = None
+    if frac is not None:  # the curriculum: still air first, then ``venv``
+        still = _make_vec_env(vec_env, n_envs, still_air(env_kwargs), wrappers, seed, allow_code, env_id)
+        # the spaces differ only in the airspeed bound (set by the largest wind), which holds the
+        # still air's airspeeds: the model keeps the full env's spaces, as its .json rebuilds them
+        still.observation_space = venv.observation_space
+        model.set_env(still)
+        later = (int(round(frac * n_timesteps)), venv)
     if demo_data is not None:
         from .demos import prefill
 
@@ -157,10 +173,10 @@ def _train_into(
     start = entropy_schedule_start(hp, algo)
     schedule = None if start is None else EntropyScheduleCallback(start, n_timesteps)
     wall, threads_used = _learn(
-        model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule
+        model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule, later
     )
     model.save(zip_path)
-    venv.close()
+    model.get_env().close()
     return {
         "algo": algo,
         "env_id": env_id,
@@ -168,6 +184,7 @@ def _train_into(
         "timesteps": n_timesteps,
         "wall_time_s": wall + demo_s,
         "demos": demo_record,
+        "still_air_steps": None if later is None else later[0],
         "hyperparams_file": None,
         "hyperparams": hp,
         "env_kwargs": env_kwargs,
@@ -285,20 +302,31 @@ def _make_vec_env(
 
 
 def _learn(
-    model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve, schedule=None
+    model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve, schedule=None, later=None
 ) -> tuple[float, int]:
     """Run ``model.learn``; (wall time [s] without the curve's evaluations, PyTorch threads used).
 
     ``num_threads`` (default: :func:`agents.torch_threads.torch_threads`'s) is set for the run
     and restored afterwards, even on failure. ``schedule``: the entropy schedule's callback.
+    ``later``: (steps of the first phase, the env of the rest), a curriculum: the model learns
+    that many steps on its env, then the rest on the other one (``set_env``).
     """
     callbacks = [c for c in (schedule, curve) if c is not None]
     callback = None if not callbacks else callbacks[0] if len(callbacks) == 1 else callbacks
+    first = n_timesteps if later is None else later[0]
     with torch_threads(num_threads) as used:
         t0 = time.perf_counter()
-        model.learn(
-            total_timesteps=n_timesteps, progress_bar=progress, tb_log_name=log_name, callback=callback
-        )
+        model.learn(total_timesteps=first, progress_bar=progress, tb_log_name=log_name, callback=callback)
+        if later is not None:
+            model.get_env().close()
+            model.set_env(later[1])
+            model.learn(
+                total_timesteps=n_timesteps - first,
+                progress_bar=progress,
+                tb_log_name=log_name,
+                callback=callback,
+                reset_num_timesteps=False,
+            )
         return time.perf_counter() - t0 - (curve.eval_time_s if curve else 0.0), used
 
 

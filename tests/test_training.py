@@ -306,3 +306,53 @@ def test_ppo_entropy_schedule_decays_the_coefficient_before_each_update(tmp_path
     conf.write_text(_tiny_ppo_conf(tmp_path).read_text() + "  ent_coef: 0.01\n")
     train("ppo", timesteps=256, out=tmp_path / "n.zip", progress=False, conf_file=conf)
     assert used == [0.01, 0.01]
+
+
+def _tiny_v1_conf(tmp_path, name, extra=""):
+    conf = tmp_path / name
+    conf.write_text(
+        "GullLanding-v1:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+        '  policy_kwargs: "dict(net_arch=[16, 16])"\n'
+        "  env_kwargs:\n    wind_random_mps: 1.5\n    turbulence: scene\n" + extra
+    )
+    return conf
+
+
+def test_a_still_air_curriculum_trains_first_without_wind_then_with_it(tmp_path):
+    import torch
+
+    from agents.loading import load_agent
+    from agents.training import train
+
+    common = dict(env_id="GullLanding-v1", timesteps=256, progress=False)
+    windy = _tiny_v1_conf(tmp_path, "windy.yml")
+    still = tmp_path / "still.yml"
+    still.write_text(windy.read_text().split("  env_kwargs:")[0])
+    staged = _tiny_v1_conf(tmp_path, "staged.yml", "  still_air_fraction: 0.5\n")
+    paths = {
+        name: train("ppo", out=tmp_path / f"{name}.zip", conf_file=conf, **common)
+        for name, conf in (("windy", windy), ("still", still), ("staged", staged))
+    }
+    curve = train(
+        "ppo", out=tmp_path / "curve.zip", conf_file=staged, eval_every=128, eval_episodes=2, **common
+    )
+    weights = {k: load_agent("ppo", p).model.policy.state_dict() for k, p in paths.items()}
+
+    def same(a, b):
+        return all(torch.equal(weights[a][k], weights[b][k]) for k in weights[a])
+
+    assert not same("staged", "windy") and not same("staged", "still")  # neither phase was skipped
+    meta = json.loads(paths["staged"].with_suffix(".json").read_text())
+    assert meta["still_air_steps"] == 128 and meta["timesteps"] == 256
+    assert json.loads(paths["windy"].with_suffix(".json").read_text())["still_air_steps"] is None
+    rows = (tmp_path / "curve.curve.csv").read_text().splitlines()[1:]
+    assert [int(r.split(",")[0]) for r in rows] == [128, 256]  # one curve across both phases
+    assert all(
+        torch.equal(v, load_agent("ppo", curve).model.policy.state_dict()[k])
+        for k, v in weights["staged"].items()
+    )
+    bad = _tiny_v1_conf(tmp_path, "bad.yml", "  still_air_fraction: 1.5\n")
+    with pytest.raises(
+        ValueError, match="bad.yml: still_air_fraction must be a number in \\(0, 1\\), got 1.5"
+    ):
+        train("ppo", out=tmp_path / "bad.zip", conf_file=bad, **common)

@@ -52,7 +52,7 @@ def check_demo_seeds(seeds, env_id: str, source: str, n_episodes: int = 1000) ->
 
 class DemoTransitions:
     """Arrays of T transitions: obs (T, n), actions (T, 1) in the agent's action space, rewards (T,),
-    next_obs (T, n), dones (T,); ``episodes``: the seeds replayed."""
+    next_obs (T, n), dones (T,); ``seeds``: the episodes replayed, in order."""
 
     def __init__(self, obs, actions, rewards, next_obs, dones, seeds):
         self.obs = np.asarray(obs, dtype=np.float32)
@@ -122,7 +122,7 @@ def demo_transitions(oracle, env_kwargs: dict, wrappers, env_id: str):
                 raise ValueError(
                     f"{source}: seed {ep['seed']} replays as {info.get('outcome')} at {speed} m/s, not "
                     f"{ep.get('outcome')} at {ep['touchdown_speed_mps']} m/s: the oracle's scenario and "
-                    "these env_kwargs draw other starts"
+                    "these env_kwargs may draw other starts"
                 )
             seeds.append(int(ep["seed"]))
     finally:

@@ -161,6 +161,8 @@ def _train_into(
         still.observation_space = venv.observation_space
         model.set_env(still)
         later = (int(round(frac * n_timesteps)), venv)
+        if not 0 < later[0] < n_timesteps:
+            raise ValueError(f"still_air_fraction {frac} of {n_timesteps} timesteps leaves a phase empty")
     if demo_data is not None:
         from .demos import prefill
 
@@ -214,7 +216,7 @@ def _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id=ENV_ID) -
 
 def _load_demos(path, env_kwargs: dict, wrappers, env_id: str):
     """(DemoTransitions, their record for the model's .json) from the oracle.json ``path``."""
-    from .demos import check_demo_seeds, demo_transitions, still_air
+    from .demos import check_demo_seeds, demo_transitions
     from .oracle_compare import load_oracle
 
     rec = load_oracle(path)

@@ -308,7 +308,7 @@ def test_ppo_entropy_schedule_decays_the_coefficient_before_each_update(tmp_path
     assert used == [0.01, 0.01]
 
 
-def _tiny_v1_conf(tmp_path, name, extra=""):
+def _windy_v1_conf(tmp_path, name, extra=""):
     conf = tmp_path / name
     conf.write_text(
         "GullLanding-v1:\n  policy: MlpPolicy\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
@@ -325,10 +325,10 @@ def test_a_still_air_curriculum_trains_first_without_wind_then_with_it(tmp_path)
     from agents.training import train
 
     common = dict(env_id="GullLanding-v1", timesteps=256, progress=False)
-    windy = _tiny_v1_conf(tmp_path, "windy.yml")
+    windy = _windy_v1_conf(tmp_path, "windy.yml")
     still = tmp_path / "still.yml"
     still.write_text(windy.read_text().split("  env_kwargs:")[0])
-    staged = _tiny_v1_conf(tmp_path, "staged.yml", "  still_air_fraction: 0.5\n")
+    staged = _windy_v1_conf(tmp_path, "staged.yml", "  still_air_fraction: 0.5\n")
     paths = {
         name: train("ppo", out=tmp_path / f"{name}.zip", conf_file=conf, **common)
         for name, conf in (("windy", windy), ("still", still), ("staged", staged))
@@ -351,8 +351,11 @@ def test_a_still_air_curriculum_trains_first_without_wind_then_with_it(tmp_path)
         torch.equal(v, load_agent("ppo", curve).model.policy.state_dict()[k])
         for k, v in weights["staged"].items()
     )
-    bad = _tiny_v1_conf(tmp_path, "bad.yml", "  still_air_fraction: 1.5\n")
+    bad = _windy_v1_conf(tmp_path, "bad.yml", "  still_air_fraction: 1.5\n")
     with pytest.raises(
         ValueError, match="bad.yml: still_air_fraction must be a number in \\(0, 1\\), got 1.5"
     ):
         train("ppo", out=tmp_path / "bad.zip", conf_file=bad, **common)
+    with pytest.raises(ValueError, match="still_air_fraction 0.5 of 1 timesteps leaves a phase empty"):
+        train("ppo", out=tmp_path / "one.zip", conf_file=staged, **{**common, "timesteps": 1})
+    assert not (tmp_path / "one.zip").exists()

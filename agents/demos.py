@@ -3,11 +3,11 @@
 ``demo_transitions(oracle, env_kwargs, wrappers, env_id)`` replays each successful program of an
 oracle.json (:class:`agents.oracle_compare.OracleRecord`) in the agents' env and records (obs,
 action, reward, next obs, done) per frame, as the agent would have seen them. `gull train --demos`
-replays them in the training env in still air (:func:`still_air`: its env_kwargs without the wind
-keys; its wrappers and reward), so the oracle's scenario must draw the training's starts without
-wind. A replay whose outcome or touchdown speed differs from the oracle's is refused: each demo is
-the env's own episode. ``PinnedReplayBuffer`` keeps the demos in its first rows for the whole run
-(SB3's buffer is circular and would overwrite them); ``prefill`` puts them there.
+replays them in the training env in still air (:func:`agents.agent_env.still_air`: its env_kwargs
+without the wind keys; its wrappers and reward), so the oracle's scenario must draw the training's
+starts without wind. A replay whose outcome or touchdown speed differs from the oracle's is refused:
+each demo is the env's own episode. ``PinnedReplayBuffer`` keeps the demos in its first rows for the
+whole run (SB3's buffer is circular and would overwrite them); ``prefill`` puts them there.
 
 The demos are training data: :func:`check_demo_seeds` refuses seeds of a built-in evaluation
 scenario (its first 1000 episodes).
@@ -18,12 +18,8 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
 
-from .agent_env import WIND_KEYS, still_air
-
 __all__ = [
-    "WIND_KEYS",
     "DemoTransitions",
-    "still_air",
     "check_demo_seeds",
     "demo_transitions",
     "PinnedReplayBuffer",

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import gull_env  # noqa: F401  (registers the envs)
-from agents.demos import PinnedReplayBuffer, check_demo_seeds, demo_transitions, prefill, still_air
+from agents.agent_env import still_air
+from agents.demos import PinnedReplayBuffer, check_demo_seeds, demo_transitions, prefill
 from agents.evaluation import evaluate
 from agents.hyperparams import load_hyperparams
 from agents.oracle_compare import load_oracle

@@ -66,6 +66,7 @@ class OracleOptions:
     patience: int = 2  # sub-steps tried past the best, in each direction of the line search
     fail_patience: int = 5  # while nothing succeeded: steps of FAIL_STEP sub-steps tried past the best
     ipopt: tuple = ()  # extra Ipopt options, (name, value) pairs
+    compiled: bool = True  # derivatives through one compiled frame where a C compiler works (oracle_chain)
 
 
 #: the default search

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .oracle_chain import chain_solver, compiler_works
 from .oracle_model import MARGIN_M, STALL_SHARPNESS_RAD, casadi, frame_functions, held, stages_per_frame
 
 __all__ = ["OracleNLP", "NLPSettings", "nlp_of", "IPOPT_OPTIONS", "IPOPT_EXACT", "WINDOW_FRAMES"]
@@ -59,13 +60,14 @@ class NLPSettings:
     max_iter: int = 150
     smooth_max_iter: int = 40
     ipopt: tuple = ()
+    compiled: bool = False  # derivatives through one compiled frame (oracle_chain), else inline
 
     @classmethod
     def of(cls, opts) -> NLPSettings:
-        """The settings of an OracleOptions."""
-        return cls(
-            opts.max_alpha_rate_radps, opts.eps_rad, opts.max_iter, opts.smooth_max_iter, tuple(opts.ipopt)
-        )
+        """The settings of an OracleOptions (``compiled`` only where a C compiler works)."""
+        compiled = bool(opts.compiled) and compiler_works()
+        rate, ipopt = opts.max_alpha_rate_radps, tuple(opts.ipopt)
+        return cls(rate, opts.eps_rad, opts.max_iter, opts.smooth_max_iter, ipopt, compiled)
 
 
 @dataclass
@@ -207,6 +209,33 @@ def _solver_options(settings: NLPSettings, exact: bool) -> dict:
     return {**IPOPT_OPTIONS, **extra, "ipopt.max_iter": max_iter, **dict(settings.ipopt)}
 
 
+def _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first):
+    """(event rows, speed^2, time, stall distance, stall time at the event) over every segment."""
+    h = kp.frame_dt_s / int(kp.substeps)
+    event = _event_v1 if kp.rules > 0 else _event_v0
+    ev_rows, speed2, time_s, dist, stall_t = [], 0, 0, 0, 0
+    for i in range(len(pts) - 1):
+        term, on = _stall_term(ca, kp, pts[i], pts[i + 1], seg_alphas[i])
+        dist += before[i] * term
+        stall_t += before[i] * on * h
+        if i < first:
+            continue
+        pa, pb, w = pts[i], pts[i + 1], e[i - first]
+        cons, s = event(ca, kp, pa, pb, buoy, 1.0 - w)
+        ev_rows += cons
+        vx, vz = pa[2] + s * (pb[2] - pa[2]), pa[3] + s * (pb[3] - pa[3])
+        speed2 += w * (vx * vx + vz * vz)
+        time_s += w * s * h
+        dist += w * term * s
+        stall_t += w * on * h * s
+    return ev_rows, speed2, time_s, dist, stall_t
+
+
+def _frame_outputs(ca, yk, n_pt: int):
+    """(end state, end alpha, sub-step points (4, n_pt), stage alphas) of a column of Y."""
+    return yk[:4], yk[4], ca.reshape(yk[5 : 5 + 4 * n_pt], 4, n_pt), yk[5 + 4 * n_pt :]
+
+
 @functools.lru_cache(maxsize=32)
 def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings) -> OracleNLP:
     """The NLP of ``n_frames`` frames, the event in any segment of its last WINDOW_FRAMES frames.
@@ -216,7 +245,6 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     ca = casadi()
     frame = frame_functions(kp, settings.eps_rad)[1 if exact else 0]
     ns, n_st, n, sub = 4 if held(kp) else 5, stages_per_frame(kp), n_frames, int(kp.substeps)
-    h = kp.frame_dt_s / sub
     n_seg = n * sub
     first = max(n - WINDOW_FRAMES, 0) * sub
     X, U = ca.SX.sym("X", ns, n + 1), ca.SX.sym("U", n)
@@ -225,9 +253,13 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     e, before = ca.SX.sym("e", n_seg - first), ca.SX.sym("before", n_seg)
     g, lbg, ubg, rows = [X[:, 0] - x0], [0.0] * ns, [0.0] * ns, {}
     pts, alphas, seg_alphas = [X[:4, 0]], [], []
+    Y = ca.SX.sym("Y", 5 + 4 * (sub + 1) + n_st, n) if settings.compiled else None  # the frames' outputs
     for k in range(n):
         a0 = X[4, k] if ns == 5 else 0.0
-        s_end, a_end, points, st = frame(X[:4, k], a0, U[k], W[:, k], modes[:, k * n_st : (k + 1) * n_st])
+        if Y is None:
+            s_end, a_end, points, st = frame(X[:4, k], a0, U[k], W[:, k], modes[:, k * n_st : (k + 1) * n_st])
+        else:
+            s_end, a_end, points, st = _frame_outputs(ca, Y[:, k], sub + 1)
         nxt = ca.vertcat(s_end, a_end) if ns == 5 else s_end
         g.append(X[:, k + 1] - nxt)
         lbg += [0.0] * ns
@@ -248,22 +280,7 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     if ns == 5:  # the stage alphas (bounded by the pieces when exact)
         add("alpha", [(a, kp.alpha_low_rad, kp.alpha_high_rad) for a in ca.vertsplit(ca.vertcat(*alphas))])
     add("path", [_clear(kp, pts, buoy, i) for i in range(1, n_seg)])
-    event = _event_v1 if kp.rules > 0 else _event_v0
-    ev_rows, speed2, time_s, dist, stall_t = [], 0, 0, 0, 0
-    for i in range(n_seg):
-        term, on = _stall_term(ca, kp, pts[i], pts[i + 1], seg_alphas[i])
-        dist += before[i] * term
-        stall_t += before[i] * on * h
-        if i < first:
-            continue
-        pa, pb, w = pts[i], pts[i + 1], e[i - first]
-        cons, s = event(ca, kp, pa, pb, buoy, 1.0 - w)
-        ev_rows += cons
-        vx, vz = pa[2] + s * (pb[2] - pa[2]), pa[3] + s * (pb[3] - pa[3])
-        speed2 += w * (vx * vx + vz * vz)
-        time_s += w * s * h
-        dist += w * term * s
-        stall_t += w * on * h * s
+    ev_rows, speed2, time_s, dist, stall_t = _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first)
     add("event", ev_rows)
     extra = []
     if objective != "min_speed":
@@ -275,11 +292,13 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     add("extra", extra)
     f = _objective(kp, objective, speed2, time_s, dist, stall_t, lam, ca)
     f += SMOOTHING_WEIGHT * ca.sumsqr(U[1:] - U[:-1])
-    xv = ca.vertcat(ca.vec(X), U)
     p = ca.vertcat(x0, ca.vec(W), buoy, lam, ca.vec(modes), e, before)
-    solver = ca.nlpsol(
-        "oracle", "ipopt", {"x": xv, "p": p, "f": f, "g": ca.vertcat(*g)}, _solver_options(settings, exact)
-    )
+    g, options = ca.vertcat(*g), _solver_options(settings, exact)
+    if Y is None:
+        nlp = {"x": ca.vertcat(ca.vec(X), U), "p": p, "f": f, "g": g}
+        solver = ca.nlpsol("oracle", "ipopt", nlp, options)
+    else:
+        solver = chain_solver(kp, settings.eps_rad, exact, X, U, Y, W, modes, p, f, g, options)
     return OracleNLP(
         solver, kp, n, ns, n_st, sub, first, rows, 4 if kp.rules > 0 else 3, np.array(lbg), np.array(ubg)
     )

@@ -8,9 +8,10 @@ import pytest
 pytest.importorskip("casadi")
 
 from gull_env.control import oracle_chain  # noqa: E402
-from gull_env.control.oracle import OracleOptions, solve_episode  # noqa: E402
+from gull_env.control.oracle import OracleOptions  # noqa: E402
 from gull_env.control.oracle_episode import EpisodeSpec, setup_episode  # noqa: E402
 from gull_env.control.oracle_nlp import NLPSettings, nlp_of  # noqa: E402
+from gull_env.control.oracle_run import ScenarioData, run_oracle  # noqa: E402
 
 needs_compiler = pytest.mark.skipif(not oracle_chain.compiler_works(), reason="no working C compiler")
 FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
@@ -46,11 +47,13 @@ def test_the_compiled_nlp_evaluates_as_the_inline_one(env_id, kwargs, n_frames, 
 
 
 @needs_compiler
-def test_a_compiled_solve_finds_the_inline_solve_s_landing():
-    spec = EpisodeSpec("GullLanding-v1", {}, None, {"state": (3.2, 1.4, 5.0, -0.6)})
+def test_a_compiled_solve_finds_the_inline_solve_s_landing_and_oracle_json_says_which():
+    sc = ScenarioData("short", "GullLanding-v1", 0, 1, {}, {"state": (3.2, 1.4, 5.0, -0.6)})
     fast = OracleOptions(n_random=2, n_starts=1, mode_rounds=3, patience=1)
-    a = solve_episode(spec, "min_speed", opts=dataclasses.replace(fast, compiled=False))
-    b = solve_episode(spec, "min_speed", opts=fast)
+    a = run_oracle(sc, episodes=1, opts=dataclasses.replace(fast, compiled=False), workers=1, progress=False)
+    b = run_oracle(sc, episodes=1, opts=fast, workers=1, progress=False)
+    assert (a["nlp_derivatives"], b["nlp_derivatives"]) == ("inline", "compiled frame")
+    a, b = a["episodes"][0], b["episodes"][0]
     assert a["success"] and b["success"]
     assert abs(a["touchdown_speed_mps"] - b["touchdown_speed_mps"]) < 1e-6
 

@@ -71,6 +71,11 @@ def add_oracle_parser(sub, resolve_scenario=None) -> argparse.ArgumentParser:
         help="search more starts, each from the smoothed and the exact model",
     )
     p.add_argument("--max-alpha-rate", type=float, default=None, help="extra |d alpha/dt| limit [rad/s]")
+    p.add_argument(
+        "--no-compile",
+        action="store_true",
+        help="evaluate the NLPs inline on CasADi's virtual machine (no C compiler used; slower)",
+    )
     p.add_argument("--out", required=True, help="output directory (oracle.json; --flight: flight.json)")
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=lambda a: run_oracle_command(a, resolve_scenario))
@@ -105,7 +110,7 @@ def run_oracle_command(a, resolve_scenario=None) -> int:
         check_dir_target(a.out, a.force, where=f"--out {a.out}", names=names)  # before any computing
         casadi()
         base = THOROUGH_OPTIONS if a.thorough else DEFAULT_OPTIONS
-        opts = replace(base, max_alpha_rate_radps=a.max_alpha_rate)
+        opts = replace(base, max_alpha_rate_radps=a.max_alpha_rate, compiled=not a.no_compile)
         if a.flight:
             from .oracle_flight import compare_flight, write_comparison
 

@@ -20,6 +20,7 @@ from ..core.checks import check_positive_int
 from ..core.outputs import dumps_json, staged_dir
 from .oracle import DEFAULT_OPTIONS, OracleOptions, check_objective, solve_episode
 from .oracle_episode import EpisodeSpec
+from .oracle_nlp import NLPSettings
 
 __all__ = [
     "ScenarioData",
@@ -126,6 +127,7 @@ def run_oracle(
         "scenario": sc.name,
         "first_seed": None if sc.nominal else sc.seed,
         "options": {k: v for k, v in vars(opts).items()},
+        "nlp_derivatives": "compiled frame" if NLPSettings.of(opts).compiled else "inline",
         "episodes": rows,
         "success_rate": float(success.mean()),
         "speed_median_mps": float(np.median(speed[success])) if success.any() else None,

@@ -87,21 +87,25 @@ def chain_solver(kp, eps: float, exact: bool, X, U, Y, W, modes, p, f, g, option
     dim_y, n_st = Y.shape[0], modes.shape[1] // n
     z, yv = ca.vertcat(ca.vec(X), U), ca.vec(Y)
     nz = z.shape[0]
-    J, calls, blocks = ca.SX(dim_y * n, nz), [], []
-    for k in range(n):
-        args = (X[:4, k], X[4, k] if ns == 5 else 0.0, U[k], W[:, k], modes[:, k * n_st : (k + 1) * n_st])
-        index = [k * ns + i for i in range(4)] + ([k * ns + 4] if ns == 5 else []) + [ns * (n + 1) + k]
-        keep = [0, 1, 2, 3] + ([4] if ns == 5 else []) + [5]  # the entries of v that are variables
-        J[k * dim_y : (k + 1) * dim_y, index] = JF(*args)[:, keep]
-        calls.append(F(*args))
-        blocks.append((args, keep, index))
+    calls, jac, hess_k, rows, cols, h_rows, h_cols = [], [], [], [], [], [], []
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
     lag = lam_f * f + ca.dot(lam_g, g)
     mu = ca.gradient(lag, yv)
+    keep = [0, 1, 2, 3] + ([4] if ns == 5 else []) + [5]  # the entries of v = (s4, a0, cmd) in z
+    for k in range(n):
+        args = (X[:4, k], X[4, k] if ns == 5 else 0.0, U[k], W[:, k], modes[:, k * n_st : (k + 1) * n_st])
+        index = [k * ns + i for i in range(4)] + ([k * ns + 4] if ns == 5 else []) + [ns * (n + 1) + k]
+        calls.append(F(*args))
+        jac.append(ca.vec(JF(*args)[:, keep]))  # column-major: row r of column c at c * dim_y + r
+        rows += [k * dim_y + r for _ in index for r in range(dim_y)]
+        cols += [c for c in index for _ in range(dim_y)]
+        hess_k.append(ca.vec(HF(*args, mu[k * dim_y : (k + 1) * dim_y])[keep, keep]))
+        h_rows += [r for _ in index for r in index]
+        h_cols += [c for c in index for _ in index]
+    J = ca.SX.triplet(rows, cols, ca.vertcat(*jac), dim_y * n, nz)
     T = ca.vertcat(ca.SX.eye(nz), J)
     hess = ca.mtimes([T.T, ca.hessian(lag, ca.vertcat(z, yv))[0], T])
-    for k, (args, keep, index) in enumerate(blocks):
-        hess[index, index] += HF(*args, mu[k * dim_y : (k + 1) * dim_y])[keep, keep]
+    hess += ca.SX.triplet(h_rows, h_cols, ca.vertcat(*hess_k), nz, nz)
     y_of_z = ca.vertcat(*calls)
 
     def at(expr):

@@ -209,13 +209,16 @@ def _solver_options(settings: NLPSettings, exact: bool) -> dict:
     return {**IPOPT_OPTIONS, **extra, "ipopt.max_iter": max_iter, **dict(settings.ipopt)}
 
 
-def _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first):
-    """(event rows, speed^2, time, stall distance, stall time at the event) over every segment."""
+def _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first, stall: bool):
+    """(event rows, speed^2, time, stall distance, stall time at the event) over every segment.
+
+    ``stall`` False: the stall terms are left out (0), for objectives that do not use them.
+    """
     h = kp.frame_dt_s / int(kp.substeps)
     event = _event_v1 if kp.rules > 0 else _event_v0
     ev_rows, speed2, time_s, dist, stall_t = [], 0, 0, 0, 0
     for i in range(len(pts) - 1):
-        term, on = _stall_term(ca, kp, pts[i], pts[i + 1], seg_alphas[i])
+        term, on = _stall_term(ca, kp, pts[i], pts[i + 1], seg_alphas[i]) if stall else (0.0, 0.0)
         dist += before[i] * term
         stall_t += before[i] * on * h
         if i < first:
@@ -280,7 +283,9 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     if ns == 5:  # the stage alphas (bounded by the pieces when exact)
         add("alpha", [(a, kp.alpha_low_rad, kp.alpha_high_rad) for a in ca.vertsplit(ca.vertcat(*alphas))])
     add("path", [_clear(kp, pts, buoy, i) for i in range(1, n_seg)])
-    ev_rows, speed2, time_s, dist, stall_t = _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first)
+    stall = objective in ("stall_distance", "stall_time", "weighted")
+    terms = _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first, stall)
+    ev_rows, speed2, time_s, dist, stall_t = terms
     add("event", ev_rows)
     extra = []
     if objective != "min_speed":

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from .oracle_episode import Episode
-from .oracle_model import frame_functions, held, piece_table
+from .oracle_model import casadi, frame_functions, held, piece_table
 from .oracle_nlp import WINDOW_FRAMES, NLPSettings, nlp_of
 
 __all__ = ["solve_event", "nlp_for"]
@@ -54,11 +54,35 @@ def _commands(ep: Episode, program: np.ndarray, n: int) -> np.ndarray:
     return np.clip(u, ep.kp.action_low, ep.kp.action_high)
 
 
+@functools.lru_cache(maxsize=64)
+def _held_flight(kp, eps: float, exact: bool, n: int):
+    """Function (start (4,), commands (1, n), wind (2, n), pieces (4, n)) -> the n frame-end states
+    (4, n): the held-alpha frame function, accumulated over n frames in one call."""
+    ca = casadi()
+    frame = frame_functions(kp, eps)[1 if exact else 0]
+    s, u, w, m = ca.SX.sym("s", 4), ca.SX.sym("u"), ca.SX.sym("w", 2), ca.SX.sym("m", 4, 1)
+    return ca.Function("held_frame", [s, u, w, m], [frame(s, 0.0, u, w, m)[0]]).mapaccum(n)
+
+
+def _held_rollout(ep: Episode, u: np.ndarray, exact: bool, eps: float) -> np.ndarray:
+    """_rollout's states (n + 1, 4) when alpha is the held command (its pieces known in advance)."""
+    n = u.size
+    modes = _pieces(ep.kp, u)[0] if exact else np.zeros((4, n))
+    ends = np.asarray(_held_flight(ep.kp, eps, exact, n)(ep.start[:4], u[None], ep.wind[:n].T, modes))
+    states = np.concatenate([ep.start[None, :4], ends.T])
+    bad = np.flatnonzero(~np.all(np.isfinite(states), axis=1))
+    if bad.size:  # held at the last finite state, as the frame-by-frame loop does
+        states[bad[0] :] = states[bad[0] - 1]
+    return states
+
+
 def _rollout(ep: Episode, nlp, program: np.ndarray, exact: bool, eps: float) -> np.ndarray:
     """The solver's starting point: the program flown by the NLP's own frame function (states, commands)."""
     smooth, exact_frame = frame_functions(ep.kp, eps)
     n, ns = nlp.n_frames, nlp.n_state
     u = _commands(ep, program, n)
+    if held(ep.kp):
+        return np.concatenate([_held_rollout(ep, u, exact, eps).ravel(), u])
     s, a = ep.start[:4].copy(), float(ep.start[4])
     states = np.empty((n + 1, ns))
     zero = np.zeros((4, nlp.n_stages))

@@ -67,3 +67,23 @@ def test_without_a_compiler_the_nlps_run_inline(monkeypatch):
     finally:
         oracle_chain.compiler_works.cache_clear()
     assert not NLPSettings.of(OracleOptions(compiled=False)).compiled
+
+
+@needs_compiler
+def test_the_jit_leaves_no_files_behind_in_the_working_directory_or_from_pool_workers(tmp_path, monkeypatch):
+    import glob
+    import tempfile
+
+    monkeypatch.chdir(tmp_path)
+    oracle_chain.compiler_works()  # this process's own JIT directory exists from here on
+
+    def jit_dirs():
+        return set(glob.glob(f"{tempfile.gettempdir()}/gull-oracle-jit-*"))
+
+    before = jit_dirs()
+    sc = ScenarioData("short", "GullLanding-v1", 0, 2, {}, {"state": (3.2, 1.4, 5.0, -0.6)})
+    fast = OracleOptions(n_random=2, n_starts=1, mode_rounds=1, patience=1)
+    r = run_oracle(sc, episodes=2, opts=fast, workers=2, progress=False)
+    assert r["nlp_derivatives"] == "compiled frame"
+    assert list(tmp_path.iterdir()) == []
+    assert jit_dirs() == before  # each worker's directory went with it

@@ -19,8 +19,11 @@ rounding too; the answers are replayed in the env either way.
 from __future__ import annotations
 
 import functools
+import os
 import shutil
+import tempfile
 import warnings
+from multiprocessing.util import Finalize
 
 from .oracle_model import casadi, frame_functions
 
@@ -30,12 +33,20 @@ __all__ = ["frame_parts", "chain_solver", "compiler_works", "JIT_FLAGS"]
 JIT_FLAGS = ("-O1",)
 
 
+@functools.lru_cache(maxsize=1)
+def _jit_directory() -> str:
+    """This process's directory for the JIT's C sources and libraries (removed at its exit)."""
+    path = tempfile.mkdtemp(prefix="gull-oracle-jit-")
+    Finalize(None, shutil.rmtree, args=(path, True), exitpriority=0)  # also run in pool workers
+    return path + os.sep
+
+
 def _jit_options() -> dict:
     return {
         "jit": True,
         "compiler": "shell",
-        "jit_options": {"flags": list(JIT_FLAGS)},
-        "jit_cleanup": True,
+        "jit_options": {"flags": list(JIT_FLAGS), "directory": _jit_directory(), "cleanup": False},
+        "jit_cleanup": False,  # the directory goes as a whole (CasADi's own cleanup misses pool workers)
         "never_inline": True,
     }
 

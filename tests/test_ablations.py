@@ -41,13 +41,16 @@ CHANGED = {
 }
 
 
+#: SAC ablations: file -> the GullLanding-v1 reward weights it changes against agents/hyperparams/sac.yml
+SAC_CHANGED = {"sac_v1_ditch50.yml": {"ditch": 50.0}}
+
 BASE = ROOT / "docs" / "ablations" / "ppo_v1_net64.yml"
 NET64 = "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 
 def test_every_ablation_file_is_listed():
     names = sorted(p.name for p in (ROOT / "docs" / "ablations").glob("*.yml"))
-    assert names == sorted([*CHANGED, BASE.name])
+    assert names == sorted([*CHANGED, *SAC_CHANGED, BASE.name])
 
 
 def test_the_base_is_the_committed_file_with_64x64_networks():
@@ -73,3 +76,18 @@ def test_an_ablation_changes_only_its_keys(name):
             assert hp[key] == value
     v0 = "GullLanding-v0"  # its v0 entry is the committed one
     assert load_hyperparams("ppo", path, env_id=v0) == load_hyperparams("ppo", None, env_id=v0)
+
+
+@pytest.mark.parametrize("name", sorted(SAC_CHANGED))
+def test_a_sac_ablation_changes_only_its_reward_weights(name):
+    path = ROOT / "docs" / "ablations" / name
+    committed = load_hyperparams("sac", None, env_id="GullLanding-v1")
+    hp = load_hyperparams("sac", path, env_id="GullLanding-v1")
+    assert {k for k in set(committed) | set(hp) if committed.get(k) != hp.get(k)} == {"env_kwargs"}
+    weights, base_weights = hp["env_kwargs"]["reward_weights"], committed["env_kwargs"]["reward_weights"]
+    assert {k: v for k, v in hp["env_kwargs"].items() if k != "reward_weights"} == {
+        k: v for k, v in committed["env_kwargs"].items() if k != "reward_weights"
+    }
+    assert {k: weights[k] for k in weights if base_weights.get(k) != weights[k]} == SAC_CHANGED[name]
+    v0 = "GullLanding-v0"
+    assert load_hyperparams("sac", path, env_id=v0) == load_hyperparams("sac", None, env_id=v0)

@@ -83,7 +83,7 @@ def _rollout(ep: Episode, nlp, program: np.ndarray, exact: bool, eps: float) -> 
     u = _commands(ep, program, n)
     if held(ep.kp):
         return np.concatenate([_held_rollout(ep, u, exact, eps).ravel(), u])
-    s, a = ep.start[:4].copy(), float(ep.start[4])
+    s, a = ep.start[:4].copy(), float(ep.start[4])  # frame by frame: the pieces follow the wing angle
     states = np.empty((n + 1, ns))
     zero = np.zeros((4, nlp.n_stages))
     for k in range(n + 1):
@@ -91,9 +91,7 @@ def _rollout(ep: Episode, nlp, program: np.ndarray, exact: bool, eps: float) -> 
         if k == n:
             break
         if exact:  # the pieces of this frame's stage alphas (which do not depend on the coefficients)
-            alphas = (
-                u[k : k + 1] if held(ep.kp) else np.asarray(smooth(s, a, u[k], ep.wind[k], zero)[3]).ravel()
-            )
+            alphas = np.asarray(smooth(s, a, u[k], ep.wind[k], zero)[3]).ravel()
             out = exact_frame(s, a, u[k], ep.wind[k], _pieces(ep.kp, alphas)[0])
         else:
             out = smooth(s, a, u[k], ep.wind[k], zero)

@@ -1,4 +1,4 @@
-"""Demonstrations for SAC: the Oracle's (foresight, best found) programs as replay-buffer transitions.
+"""Demonstrations: the Oracle's (foresight, best found) programs as transitions, for SAC and PPO.
 
 ``demo_transitions(oracle, env_kwargs, wrappers, env_id)`` replays each successful program of an
 oracle.json (:class:`agents.oracle_compare.OracleRecord`) in the agents' env and records (obs,
@@ -9,6 +9,10 @@ starts without wind. A replay whose outcome or touchdown speed differs from the 
 each demo is the env's own episode. ``PinnedReplayBuffer`` keeps the demos in its first rows for the
 whole run (SB3's buffer is circular and would overwrite them); ``prefill`` puts them there.
 
+For PPO (on-policy: no buffer to hold them), :func:`clone_behaviour` fits the fresh policy to them
+before training: the actor's mean action to the demo's action and the critic to the demo's
+discounted return (behaviour cloning; the exploration noise is left as the hyperparameters set it).
+
 The demos are training data: :func:`check_demo_seeds` refuses seeds of a built-in evaluation
 scenario (its first 1000 episodes).
 """
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 
 __all__ = [
     "DemoTransitions",
@@ -24,6 +29,9 @@ __all__ = [
     "demo_transitions",
     "PinnedReplayBuffer",
     "prefill",
+    "clone_behaviour",
+    "DemoCloningCallback",
+    "discounted_returns",
 ]
 
 #: the replayed touchdown speed must match the oracle's within this [m/s]
@@ -60,6 +68,18 @@ class DemoTransitions:
 
     def __len__(self) -> int:
         return len(self.rewards)
+
+    @classmethod
+    def concatenate(cls, parts) -> DemoTransitions:
+        """One set of transitions from several, in order."""
+        parts = list(parts)
+        if len(parts) == 1:
+            return parts[0]
+        cat = [
+            np.concatenate([getattr(d, k) for d in parts])
+            for k in ("obs", "actions", "rewards", "next_obs", "dones")
+        ]
+        return cls(*cat, [s for d in parts for s in d.seeds])
 
 
 def _agent_action(env, alpha_rad: float) -> np.ndarray:
@@ -169,3 +189,123 @@ def prefill(buffer: PinnedReplayBuffer, demos: DemoTransitions, pin: bool = True
     buffer.pos = rows
     buffer.pinned_rows = rows if pin else 0
     return rows
+
+
+#: behaviour cloning for PPO: passes over the demos, minibatch size, Adam's step size
+BC_EPOCHS = 300
+BC_BATCH = 256
+BC_LEARNING_RATE = 1e-3
+
+
+def discounted_returns(rewards, dones, gamma: float) -> np.ndarray:
+    """The discounted return of each transition, within its episode (``dones`` 1 ends one).
+
+    The demos are whole episodes in order, each ending in a terminal state; a last episode
+    without one is cut where the demos end.
+    """
+    rewards, dones = np.asarray(rewards, dtype=np.float64), np.asarray(dones, dtype=np.float64)
+    out, g = np.zeros_like(rewards), 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        g = rewards[t] + gamma * g * (1.0 - dones[t])
+        out[t] = g
+    return out
+
+
+def _bc_losses(policy, obs, actions, returns):
+    import torch
+
+    actor = _actor_loss(policy, obs, actions)
+    critic = torch.mean((policy.predict_values(obs).flatten() - returns) ** 2)
+    return actor, critic
+
+
+def _actor_loss(policy, obs, actions):
+    import torch
+
+    return torch.mean((policy.get_distribution(obs).distribution.mean - actions) ** 2)
+
+
+def clone_behaviour(
+    policy, demos: DemoTransitions, gamma: float, seed: int = 0, epochs: int = BC_EPOCHS
+) -> dict:
+    """Fit an SB3 ActorCriticPolicy to ``demos`` in place (Adam, BC_BATCH-row minibatches).
+
+    The loss is the squared error of the actor's mean action (before the env clips it) against the
+    demo action, plus that of the critic's value against the discounted return (``gamma``); the
+    log standard deviation is not trained. Returns the two losses over all demos before and after.
+    """
+    import torch
+
+    if not hasattr(policy, "predict_values"):
+        raise ValueError("clone_behaviour: the policy must be an actor-critic policy (PPO)")
+    device = policy.device
+    obs = torch.as_tensor(demos.obs, device=device)
+    actions = torch.as_tensor(demos.actions, device=device)
+    returns = torch.as_tensor(discounted_returns(demos.rewards, demos.dones, gamma), dtype=torch.float32)
+    params = [p for name, p in policy.named_parameters() if name != "log_std"]
+    opt = torch.optim.Adam(params, lr=BC_LEARNING_RATE)
+    rng = np.random.default_rng(seed)
+
+    def losses() -> list:
+        with torch.no_grad():
+            return [float(x) for x in _bc_losses(policy, obs, actions, returns)]
+
+    before = losses()
+    policy.set_training_mode(True)
+    for _ in range(int(epochs)):
+        order = rng.permutation(len(demos))
+        for start in range(0, len(order), BC_BATCH):
+            idx = torch.as_tensor(order[start : start + BC_BATCH])
+            actor, critic = _bc_losses(policy, obs[idx], actions[idx], returns[idx])
+            opt.zero_grad()
+            (actor + critic).backward()
+            opt.step()
+    policy.set_training_mode(False)
+    after = losses()
+    return {
+        "epochs": int(epochs),
+        "batch_size": BC_BATCH,
+        "learning_rate": BC_LEARNING_RATE,
+        "actor_mse_before": before[0],
+        "actor_mse_after": after[0],
+        "critic_mse_before": before[1],
+        "critic_mse_after": after[1],
+    }
+
+
+class DemoCloningCallback(BaseCallback):
+    """PPO with demos: ``steps`` behaviour-cloning minibatch steps of the actor before each rollout.
+
+    The actor's mean action is pulled towards the demo actions (squared error, Adam at
+    BC_LEARNING_RATE, BC_BATCH rows a step, its own optimiser kept across rollouts) between PPO's
+    updates, so that the rollouts are collected by the policy that PPO then updates (its ratios
+    start at 1). The critic is left to PPO. ``steps_done`` counts the steps taken.
+    """
+
+    def __init__(self, demos: DemoTransitions, steps: int, seed: int = 0):
+        super().__init__()
+        self.demos, self.steps, self.steps_done = demos, int(steps), 0
+        self._rng = np.random.default_rng(seed)
+        self._opt = None
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        policy = self.model.policy
+        if self._opt is None:
+            params = [p for name, p in policy.named_parameters() if name != "log_std"]
+            self._opt = torch.optim.Adam(params, lr=BC_LEARNING_RATE)
+            self._obs = torch.as_tensor(self.demos.obs, device=policy.device)
+            self._actions = torch.as_tensor(self.demos.actions, device=policy.device)
+        policy.set_training_mode(True)
+        for _ in range(self.steps):
+            idx = torch.as_tensor(self._rng.integers(0, len(self.demos), BC_BATCH))
+            loss = _actor_loss(policy, self._obs[idx], self._actions[idx])
+            self._opt.zero_grad()
+            loss.backward()
+            self._opt.step()
+            self.steps_done += 1
+        policy.set_training_mode(False)
+
+    def _on_step(self) -> bool:
+        return True

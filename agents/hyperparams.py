@@ -32,6 +32,7 @@ __all__ = [
     "UNSUPPORTED_KEYS",
     "GULL_KEYS",
     "still_air_fraction",
+    "demo_bc_steps",
 ]
 
 ALGOS = ("ppo", "sac")
@@ -42,8 +43,9 @@ ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_wrapper", "env_kwargs", "noi
 #: the file): accepted only with a false value, so that no model records a setting it never had
 UNSUPPORTED_KEYS = ("normalize", "frame_stack", "callback")
 #: `gull train`'s own keys (not rl-zoo3's: a file with them is for `gull train` only).
-#: ``still_air_fraction``: a curriculum, the first fraction of the steps in still air
-GULL_KEYS = ("still_air_fraction",)
+#: ``still_air_fraction``: a curriculum, the first fraction of the steps in still air;
+#: ``demo_bc_steps``: PPO with demos, behaviour-cloning minibatch steps before each rollout
+GULL_KEYS = ("still_air_fraction", "demo_bc_steps")
 #: SB3 constructor arguments that `gull train` sets itself, with where to set them
 _SET_BY_TRAIN = {
     "seed": "--seed",
@@ -120,6 +122,7 @@ def check_hyperparams(hp: dict, algo: str, where: str, *, allow_code: bool = Fal
             continue
         if key in GULL_KEYS:
             still_air_fraction({key: value}, where)
+            demo_bc_steps({key: value}, where)
             continue
         if key in UNSUPPORTED_KEYS:
             if value:
@@ -201,6 +204,17 @@ def still_air_fraction(hp: dict, where: str = "hyperparameters") -> float | None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value < 1.0:
         raise ValueError(f"{where}: still_air_fraction must be a number in (0, 1), got {value!r}")
     return float(value)
+
+
+def demo_bc_steps(hp: dict, where: str = "hyperparameters") -> int | None:
+    """``demo_bc_steps`` of ``hp`` (None without it): an integer >= 1, the behaviour-cloning minibatch
+    steps on the demos before each rollout (PPO with demos); ValueError naming ``where``."""
+    value = hp.get("demo_bc_steps")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{where}: demo_bc_steps must be an integer >= 1, got {value!r}")
+    return int(value)
 
 
 #: keys that rl-zoo3 lets be written "lin_<initial value>" (a linear decay to 0 over training)

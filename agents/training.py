@@ -13,6 +13,7 @@ from gull_env.core.outputs import check_file_targets, dumps_json, staged_files
 
 from .agent_env import DEFAULT_WRAPPERS, make_agent_env, still_air, vector_env_class, wrapper_chain
 from .callbacks import EntropyScheduleCallback
+from .demo_training import check_demo_cloning, load_all_demos, sha256_file, use_demos
 from .hyperparams import (
     ENV_ID,
     algo_kwargs,
@@ -47,6 +48,7 @@ def train(
     env_id: str = ENV_ID,
     demos: str | Path | None = None,
     pin_demos: bool = True,
+    wind_demos: str | Path | None = None,
 ) -> Path:
     """Train ``algo`` from scratch on ``env_id``; save ``out`` (.zip) and ``out`` with .json (exact config).
 
@@ -65,15 +67,14 @@ def train(
     episodes, hence the same model. "auto" picks "batched" when the wrapper chain allows it.
 
     ``allow_code``: let the hyperparameter file name any ``env_wrapper`` class and a ``callback`` (rl-zoo3's
-    behaviour: it runs code named in the file). ``demos`` (SAC): an oracle.json whose programs go first
-    into the replay buffer (:mod:`agents.demos`), pinned (``pin_demos=False``: overwritten once it is full).
+    behaviour: it runs code named in the file). ``demos``, ``wind_demos``, ``pin_demos``: demonstrations
+    from oracle.json files, for SAC's replay buffer or PPO's behaviour cloning (:mod:`agents.demo_training`).
     """
-    _check_args(algo, num_threads, env_id, demos, pin_demos)
+    _check_args(algo, num_threads, env_id, demos, pin_demos, wind_demos)
     hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
+    check_demo_cloning(algo, hp, demos, wind_demos)
     env_kwargs = dict(hp.get("env_kwargs") or {})
-    n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
-    if n_timesteps < 1:
-        raise ValueError(f"--timesteps must be >= 1, got {timesteps}")
+    n_timesteps = _timesteps(hp, timesteps)
     out, meta, curve_path = _output_paths(algo, out, eval_every, env_id)
     if eval_every is not None:
         _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id)
@@ -100,7 +101,7 @@ def train(
             curve_args=(eval_every, eval_episodes, eval_scenario),
             allow_code=allow_code,
             env_id=env_id,
-            demos=(demos, pin_demos),
+            demos=(demos, pin_demos, wind_demos),
         )
         config["hyperparams_file"] = f"agents/hyperparams/{algo}.yml" if conf_file is None else str(conf_file)
         if config["learning_curve"] is not None:
@@ -109,16 +110,26 @@ def train(
     return out
 
 
-def _check_args(algo: str, num_threads, env_id: str, demos=None, pin_demos: bool = True) -> None:
+def _timesteps(hp: dict, timesteps: int | None) -> int:
+    """The steps to train: ``timesteps``, or the file's ``n_timesteps``; ValueError below 1."""
+    n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
+    if n_timesteps < 1:
+        raise ValueError(f"--timesteps must be >= 1, got {timesteps}")
+    return n_timesteps
+
+
+def _check_args(
+    algo: str, num_threads, env_id: str, demos=None, pin_demos: bool = True, wind_demos=None
+) -> None:
     """The arguments checked before any file is read: algorithm, thread count, env id, demos."""
     check_algo(algo)
     if num_threads is not None:
         check_positive_int("--num-threads", num_threads)
     vector_env_class(env_id)  # a registered GullLanding env id
-    if demos is not None and algo != "sac":
-        raise ValueError(f"--demos: only SAC learns from a replay buffer, not {algo}")
-    if not pin_demos and demos is None:
-        raise ValueError("--unpin-demos needs --demos")
+    if not pin_demos and demos is None and wind_demos is None:
+        raise ValueError("--unpin-demos needs --demos or --wind-demos")
+    if not pin_demos and algo != "sac":
+        raise ValueError(f"--unpin-demos: only SAC keeps demos in a replay buffer, not {algo}")
 
 
 def _train_into(
@@ -139,20 +150,21 @@ def _train_into(
     curve_args,
     allow_code=False,
     env_id=ENV_ID,
-    demos=(None, True),
+    demos=(None, True, None),
 ) -> dict:
     """Train and save the model to ``zip_path`` (and the curve to ``curve_path``); the JSON record.
 
-    ``demos``: (oracle.json or None, pinned); their replay is counted in ``wall_time_s``.
+    ``demos``: (still-air oracle.json or None, pinned, windy oracle.json or None); their replay is
+    counted in ``wall_time_s``.
     """
     t0 = time.perf_counter()
-    demos, pin_demos = demos
-    demo_data, demo_record = (
-        (None, None) if demos is None else _load_demos(demos, env_kwargs, wrappers, env_id)
-    )
+    demos, pin_demos, wind_demos = demos
+    demo_data, demo_record = load_all_demos(demos, wind_demos, env_kwargs, wrappers, env_id)
     n_envs, frac = int(hp.get("n_envs", 1)), still_air_fraction(hp)
     venv = _make_vec_env(vec_env, n_envs, env_kwargs, wrappers, seed, allow_code, env_id)
-    model = _make_model(algo, hp, venv, seed, verbose, tensorboard, pinned=demo_data is not None)
+    model = _make_model(
+        algo, hp, venv, seed, verbose, tensorboard, pinned=demo_data is not None and algo == "sac"
+    )
     later = None
     if frac is not None:  # the curriculum: still air first, then ``venv``
         still = _make_vec_env(vec_env, n_envs, still_air(env_kwargs), wrappers, seed, allow_code, env_id)
@@ -163,11 +175,7 @@ def _train_into(
         later = (int(round(frac * n_timesteps)), venv)
         if not 0 < later[0] < n_timesteps:
             raise ValueError(f"still_air_fraction {frac} of {n_timesteps} timesteps leaves a phase empty")
-    if demo_data is not None:
-        from .demos import prefill
-
-        demo_record["rows"] = prefill(model.replay_buffer, demo_data, pin=pin_demos)
-        demo_record["pinned"] = bool(pin_demos)
+    cloning = use_demos(model, algo, hp, (demo_data, demo_record, pin_demos), seed, num_threads)
     demo_s = time.perf_counter() - t0 if demo_data is not None else 0.0
     curve = None
     if curve_path is not None:
@@ -175,8 +183,10 @@ def _train_into(
     start = entropy_schedule_start(hp, algo)
     schedule = None if start is None else EntropyScheduleCallback(start, n_timesteps)
     wall, threads_used = _learn(
-        model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule, later
+        model, n_timesteps, num_threads, progress, f"{algo}_seed{seed}", curve, schedule, later, cloning
     )
+    if cloning is not None:
+        demo_record["cloning_steps_during_training"] = cloning.steps_done
     model.save(zip_path)
     model.get_env().close()
     return {
@@ -195,14 +205,8 @@ def _train_into(
         "torch_threads": threads_used,
         "learning_curve": None if curve is None else curve.description(),
         "versions": _versions(),
-        "model_sha256": _sha256(zip_path),
+        "model_sha256": sha256_file(zip_path),
     }
-
-
-def _sha256(path: Path) -> str:
-    import hashlib
-
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id=ENV_ID) -> None:
@@ -212,24 +216,6 @@ def _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id=ENV_ID) -
     for flag, value in (("--eval-every", eval_every), ("--eval-episodes", eval_episodes)):
         check_positive_int(flag, value)
     scenario_kwargs(eval_scenario, env_id)
-
-
-def _load_demos(path, env_kwargs: dict, wrappers, env_id: str):
-    """(DemoTransitions, their record for the model's .json) from the oracle.json ``path``."""
-    from .demos import check_demo_seeds, demo_transitions
-    from .oracle_compare import load_oracle
-
-    rec = load_oracle(path)
-    check_demo_seeds([ep["seed"] for ep in rec.episodes], env_id, str(path))
-    replay_kwargs = still_air(env_kwargs)
-    data = demo_transitions(rec, replay_kwargs, wrappers, env_id)
-    return data, {
-        "file": str(path),
-        "sha256": _sha256(Path(path)),
-        "episodes": len(data.seeds),
-        "transitions": len(data),
-        "replay_env_kwargs": replay_kwargs,
-    }
 
 
 def _make_model(algo: str, hp: dict, venv, seed: int, verbose: int, tensorboard, pinned: bool = False):
@@ -304,16 +290,25 @@ def _make_vec_env(
 
 
 def _learn(
-    model, n_timesteps: int, num_threads, progress: bool, log_name: str, curve, schedule=None, later=None
+    model,
+    n_timesteps: int,
+    num_threads,
+    progress: bool,
+    log_name: str,
+    curve,
+    schedule=None,
+    later=None,
+    cloning=None,
 ) -> tuple[float, int]:
     """Run ``model.learn``; (wall time [s] without the curve's evaluations, PyTorch threads used).
 
     ``num_threads`` (default: :func:`agents.torch_threads.torch_threads`'s) is set for the run
     and restored afterwards, even on failure. ``schedule``: the entropy schedule's callback.
     ``later``: (steps of the first phase, the env of the rest), a curriculum: the model learns
-    that many steps on its env, then the rest on the other one (``set_env``).
+    that many steps on its env, then the rest on the other one (``set_env``). ``cloning``: the
+    callback that clones the demos before each rollout (PPO).
     """
-    callbacks = [c for c in (schedule, curve) if c is not None]
+    callbacks = [c for c in (schedule, cloning, curve) if c is not None]
     callback = None if not callbacks else callbacks[0] if len(callbacks) == 1 else callbacks
     first = n_timesteps if later is None else later[0]
     with torch_threads(num_threads) as used:

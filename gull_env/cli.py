@@ -53,6 +53,7 @@ def _cmd_train(args) -> int:
         allow_code=args.allow_code,
         demos=args.demos,
         pin_demos=not args.unpin_demos,
+        wind_demos=args.wind_demos,
     )
     for path in [paths] if seeds is None else paths:
         meta = path.with_suffix(".json")
@@ -181,22 +182,35 @@ def _add_train(sub, scenarios) -> None:
         help="PyTorch threads (default: 1, faster for these small networks, unless OMP_NUM_THREADS "
         "or MKL_NUM_THREADS is set)",
     )
-    p.add_argument(
-        "--demos",
-        default=None,
-        metavar="ORACLE_JSON",
-        help="SAC only: pin the successful programs of this oracle.json, replayed in the training env "
-        "in still air, in the replay buffer (agents/demos.py)",
-    )
-    p.add_argument(
-        "--unpin-demos",
-        action="store_true",
-        help="with --demos: let the online transitions overwrite them once the buffer is full",
-    )
+    _add_demo_args(p)
     _add_allow_code(p, "--conf-file")
     p.add_argument("--force", action="store_true", help="replace an existing model file")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_train)
+
+
+def _add_demo_args(p) -> None:
+    """`gull train`'s demonstration arguments (agents/demo_training.py)."""
+    p.add_argument(
+        "--demos",
+        default=None,
+        metavar="ORACLE_JSON",
+        help="the successful programs of this oracle.json, replayed in the training env in still air "
+        "(agents/demos.py): SAC pins them in its replay buffer; PPO clones them (actor and critic) "
+        "before training",
+    )
+    p.add_argument(
+        "--wind-demos",
+        default=None,
+        metavar="ORACLE_JSON",
+        help="as --demos, but replayed in the training env with its wind: the oracle's scenario must be "
+        "the training distribution (its seeds other than the evaluation scenarios')",
+    )
+    p.add_argument(
+        "--unpin-demos",
+        action="store_true",
+        help="with --demos, SAC only: let the online transitions overwrite them once the buffer is full",
+    )
 
 
 def _add_evaluate(sub, scenarios) -> None:  # noqa: ARG001  (the built-in names come per env id)

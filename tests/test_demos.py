@@ -1,4 +1,5 @@
-"""agents.demos and `gull train --demos`: programs replayed as transitions, pinned in SAC's buffer."""
+"""agents.demos and `gull train --demos`: programs replayed as transitions, pinned in SAC's buffer,
+cloned by PPO."""
 
 import json
 import math
@@ -8,7 +9,14 @@ import pytest
 
 import gull_env  # noqa: F401  (registers the envs)
 from agents.agent_env import still_air
-from agents.demos import PinnedReplayBuffer, check_demo_seeds, demo_transitions, prefill
+from agents.demos import (
+    PinnedReplayBuffer,
+    check_demo_seeds,
+    clone_behaviour,
+    demo_transitions,
+    discounted_returns,
+    prefill,
+)
 from agents.evaluation import evaluate
 from agents.hyperparams import load_hyperparams
 from agents.oracle_compare import load_oracle
@@ -41,6 +49,25 @@ def test_still_air_drops_every_wind_key_and_keeps_the_rest():
     assert not {"wind_random_mps", "turbulence", "gust_range_mps"} & set(kw)
     assert kw["reward_weights"] == TRAIN_KWARGS["reward_weights"]
     assert kw["init_speed_frac"] == TRAIN_KWARGS["init_speed_frac"]
+
+
+@pytest.fixture(scope="module")
+def windy_flare_record(tmp_path_factory):
+    """The flare policy's episodes from the training distribution with its wind, as an oracle.json."""
+    tmp = tmp_path_factory.mktemp("wind_demos")
+    sc = Scenario("train_windy", V1, DEMO_SEED + 2000, 12, env_kwargs=dict(TRAIN_KWARGS))
+    evaluate(tmp / "ev", ["flare"], [sc], 12, env_id=V1, progress=False, figures=False)
+    rec = json.loads((tmp / "ev" / "episodes" / "flare.train_windy.json").read_text())
+    assert any(ep["success"] for ep in rec["episodes"])
+    oracle = {
+        "env_id": V1,
+        "scenario": "train_windy",
+        "first_seed": DEMO_SEED + 2000,
+        "episodes": rec["episodes"],
+    }
+    path = tmp / "oracle.json"
+    path.write_text(json.dumps(oracle))
+    return path, rec["episodes"]
 
 
 def test_demos_are_the_successful_episodes_as_the_agent_sees_them(flare_record):
@@ -114,7 +141,7 @@ def test_the_pinned_rows_survive_the_buffer_wrapping_around():
         prefill(small, demos)
 
 
-def test_gull_train_with_demos_records_them_and_refuses_ppo(flare_record, tmp_path, capsys):
+def test_gull_train_with_demos_records_them_for_sac_and_ppo(flare_record, tmp_path, capsys):
     path, episodes = flare_record
     out = tmp_path / "sac.zip"
     args = ["train", "--algo", "sac", "--env-id", V1, "--timesteps", "300", "--no-progress"]
@@ -123,14 +150,112 @@ def test_gull_train_with_demos_records_them_and_refuses_ppo(flare_record, tmp_pa
     wins = [ep for ep in episodes if ep["success"]]
     assert rec["episodes"] == len(wins) and rec["transitions"] == sum(len(ep["alpha_program"]) for ep in wins)
     assert rec["rows"] == math.ceil(rec["transitions"] / SAC_V1["n_envs"]) and rec["pinned"] is True
-    assert "turbulence" not in rec["replay_env_kwargs"] and len(rec["sha256"]) == 64
+    (file,) = rec["files"]
+    assert file["transitions"] == rec["transitions"] and file["wind"] is False and len(file["sha256"]) == 64
+    assert "turbulence" not in file["replay_env_kwargs"]
     capsys.readouterr()
-    ppo = ["train", "--algo", "ppo", "--env-id", V1, "--timesteps", "64", "--demos", str(path)]
-    assert main([*ppo, "--out", str(tmp_path / "ppo.zip"), "--no-progress"]) == 2
-    assert "--demos: only SAC learns from a replay buffer, not ppo" in capsys.readouterr().err
+    ppo = [
+        "train",
+        "--algo",
+        "ppo",
+        "--env-id",
+        V1,
+        "--timesteps",
+        "64",
+        "--demos",
+        str(path),
+        "--no-progress",
+    ]
+    assert main([*ppo, "--out", str(tmp_path / "ppo.zip")]) == 0
+    bc = json.loads((tmp_path / "ppo.json").read_text())["demos"]
+    assert bc["transitions"] == rec["transitions"] and "rows" not in bc
+    cloned = bc["behaviour_cloning"]
+    assert cloned["epochs"] == 300 and cloned["actor_mse_after"] < 0.5 * cloned["actor_mse_before"]
+    assert main([*ppo, "--unpin-demos", "--out", str(tmp_path / "ppo2.zip")]) == 2
+    assert "--unpin-demos: only SAC keeps demos in a replay buffer, not ppo" in capsys.readouterr().err
     assert main([*args, "--unpin-demos", "--out", str(tmp_path / "x.zip")]) == 2
-    assert "--unpin-demos needs --demos" in capsys.readouterr().err
-    assert not (tmp_path / "ppo.zip").exists()
+    assert "--unpin-demos needs --demos or --wind-demos" in capsys.readouterr().err
+    assert not (tmp_path / "ppo2.zip").exists()
+
+
+def test_wind_demos_replay_with_the_training_wind_beside_the_still_ones(
+    flare_record, windy_flare_record, tmp_path, capsys
+):
+    still, _ = flare_record
+    windy, episodes = windy_flare_record
+    out = tmp_path / "ppo.zip"
+    args = ["train", "--algo", "ppo", "--env-id", V1, "--timesteps", "64", "--no-progress", "--out", str(out)]
+    assert main([*args, "--demos", str(still), "--wind-demos", str(windy)]) == 0
+    rec = json.loads(out.with_suffix(".json").read_text())["demos"]
+    first, second = rec["files"]
+    assert (first["file"], first["wind"], second["file"], second["wind"]) == (
+        str(still),
+        False,
+        str(windy),
+        True,
+    )
+    assert second["replay_env_kwargs"]["turbulence"] == TRAIN_KWARGS["turbulence"]
+    wins = [ep for ep in episodes if ep["success"]]
+    assert second["episodes"] == len(wins) and second["transitions"] == sum(
+        len(ep["alpha_program"]) for ep in wins
+    )
+    assert rec["transitions"] == first["transitions"] + second["transitions"]
+    capsys.readouterr()
+    # the same windy episodes replayed in still air are not the oracle's: refused, naming the file
+    assert main([*args, "--force", "--demos", str(windy)]) == 2
+    assert f"{windy}: seed" in capsys.readouterr().err
+
+
+def test_demo_bc_steps_clone_before_each_rollout_and_need_ppo_with_demos(flare_record, tmp_path, capsys):
+    from agents.hyperparams import demo_bc_steps
+
+    path, _ = flare_record
+    conf = "docs/ablations/ppo_v1_net128_bc8.yml"
+    args = ["train", "--env-id", V1, "--timesteps", "64", "--no-progress", "--conf-file", conf]
+    out = tmp_path / "ppo.zip"
+    assert main([*args, "--algo", "ppo", "--demos", str(path), "--out", str(out)]) == 0
+    rec = json.loads(out.with_suffix(".json").read_text())["demos"]
+    assert rec["cloning_steps_per_rollout"] == 8 and rec["cloning_steps_during_training"] == 8  # one rollout
+    capsys.readouterr()
+    assert main([*args, "--algo", "ppo", "--out", str(tmp_path / "none.zip")]) == 2
+    assert "demo_bc_steps: only PPO clones demos" in capsys.readouterr().err
+    assert not (tmp_path / "none.zip").exists()
+    for bad in (0, True, 2.5):
+        with pytest.raises(ValueError, match=f"f.yml: demo_bc_steps must be an integer >= 1, got {bad!r}"):
+            demo_bc_steps({"demo_bc_steps": bad}, "f.yml")
+
+
+def test_discounted_returns_start_again_after_each_terminal_state():
+    got = discounted_returns([1.0, 1.0, 2.0, 4.0, 1.0], [0, 1, 0, 1, 0], gamma=0.5)
+    assert got.tolist() == [1.5, 1.0, 4.0, 4.0, 1.0]  # the last episode is cut where the demos end
+
+
+def _ppo_policy(seed: int):
+    from stable_baselines3 import PPO
+
+    from agents.agent_env import make_agent_env
+
+    env = make_agent_env(still_air(TRAIN_KWARGS), wrappers=WRAPPERS, env_id=V1)
+    return PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=seed, device="cpu").policy
+
+
+def test_behaviour_cloning_fits_actor_and_critic_and_leaves_the_noise(flare_record):
+    import torch
+
+    path, _ = flare_record
+    demos = demo_transitions(load_oracle(path), still_air(TRAIN_KWARGS), WRAPPERS, V1)
+    policy = _ppo_policy(seed=3)
+    log_std = policy.log_std.detach().clone()
+    rec = clone_behaviour(policy, demos, gamma=0.99, seed=3, epochs=150)
+    assert rec["actor_mse_after"] < 0.2 * rec["actor_mse_before"]
+    assert rec["critic_mse_after"] < 0.5 * rec["critic_mse_before"]
+    assert torch.equal(policy.log_std, log_std)
+    mean = policy.get_distribution(torch.as_tensor(demos.obs)).distribution.mean.detach().numpy()
+    assert np.mean((mean - demos.actions) ** 2) == pytest.approx(rec["actor_mse_after"], rel=1e-5)
+    again = _ppo_policy(seed=3)
+    clone_behaviour(again, demos, gamma=0.99, seed=3, epochs=150)
+    for a, b in zip(policy.parameters(), again.parameters(), strict=True):
+        assert torch.equal(a, b)  # the same seed, the same fit
 
 
 def test_the_committed_demos_share_no_seed_with_any_evaluation_file():
@@ -139,9 +264,13 @@ def test_the_committed_demos_share_no_seed_with_any_evaluation_file():
     from agents.scenarios import builtin_scenarios, load_scenario_file
 
     root = Path(__file__).resolve().parents[1]
-    rec = load_oracle(root / "agents" / "demo_data" / "v1_train_still_r0.03" / "oracle.json")
-    seeds = {ep["seed"] for ep in rec.episodes}
-    assert len(seeds) == 200 and rec.env_id == V1
+    seeds = set()
+    for name in ("v1_train_still_r0.03", "v1_train_windy_r0.03"):
+        rec = load_oracle(root / "agents" / "demo_data" / name / "oracle.json")
+        mine = {ep["seed"] for ep in rec.episodes}
+        assert len(mine) == 200 and rec.env_id == V1, name
+        assert not seeds & mine, name
+        seeds |= mine
     files = [load_scenario_file(p) for p in sorted((root / "agents" / "held_out").glob("*.yml"))]
     for sc in [*builtin_scenarios(V1).values(), *files]:
         assert not seeds & set(range(sc.seed, sc.seed + 1000)), sc.name

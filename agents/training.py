@@ -74,7 +74,7 @@ def train(
     hp = load_hyperparams(algo, conf_file, allow_code=allow_code, env_id=env_id)
     check_demo_cloning(algo, hp, demos, wind_demos)
     env_kwargs = dict(hp.get("env_kwargs") or {})
-    n_timesteps = _timesteps(hp, timesteps)
+    n_timesteps = _timesteps(hp, timesteps, algo == "ppo" and (demos, wind_demos) != (None, None))
     out, meta, curve_path = _output_paths(algo, out, eval_every, env_id)
     if eval_every is not None:
         _check_curve_args(eval_every, eval_episodes, eval_scenario, env_id)
@@ -110,11 +110,13 @@ def train(
     return out
 
 
-def _timesteps(hp: dict, timesteps: int | None) -> int:
-    """The steps to train: ``timesteps``, or the file's ``n_timesteps``; ValueError below 1."""
+def _timesteps(hp: dict, timesteps: int | None, cloning_only: bool) -> int:
+    """The steps to train: ``timesteps``, or the file's ``n_timesteps``; ValueError below 1, or below 0
+    when ``cloning_only`` is allowed (PPO with demos: 0 steps is the behaviour cloning alone)."""
     n_timesteps = int(hp["n_timesteps"] if timesteps is None else timesteps)
-    if n_timesteps < 1:
-        raise ValueError(f"--timesteps must be >= 1, got {timesteps}")
+    if n_timesteps < (0 if cloning_only else 1):
+        extra = "" if cloning_only else " (0, the behaviour cloning alone, needs PPO with demos)"
+        raise ValueError(f"--timesteps must be >= {0 if cloning_only else 1}, got {timesteps}{extra}")
     return n_timesteps
 
 

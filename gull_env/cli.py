@@ -144,7 +144,8 @@ def _add_train(sub, scenarios) -> None:
         "--timesteps",
         type=int,
         default=None,
-        help="environment steps to train (default: n_timesteps of the hyperparameter file)",
+        help="environment steps to train (default: n_timesteps of the hyperparameter file); "
+        "0 with PPO and demos: the behaviour cloning alone",
     )
     p.add_argument(
         "--out",

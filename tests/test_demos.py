@@ -171,6 +171,16 @@ def test_gull_train_with_demos_records_them_for_sac_and_ppo(flare_record, tmp_pa
     assert bc["transitions"] == rec["transitions"] and "rows" not in bc
     cloned = bc["behaviour_cloning"]
     assert cloned["epochs"] == 300 and cloned["actor_mse_after"] < 0.5 * cloned["actor_mse_before"]
+    capsys.readouterr()
+    # 0 steps: the behaviour cloning alone, the same fit as before the 64 steps (same seed)
+    assert main([*ppo[:5], "--timesteps", "0", *ppo[7:], "--out", str(tmp_path / "bc.zip")]) == 0
+    bc0 = json.loads((tmp_path / "bc.json").read_text())
+    assert bc0["demos"]["behaviour_cloning"] == cloned and bc0["timesteps"] == 0
+    sac0 = [*args[:5], "--timesteps", "0", "--demos", str(path), "--out", str(tmp_path / "sac0.zip")]
+    assert main(sac0) == 2  # SAC has no cloning: 0 steps would train nothing
+    assert "--timesteps must be >= 1, got 0 (0, the behaviour cloning alone, needs PPO with demos)" in (
+        capsys.readouterr().err
+    )
     assert main([*ppo, "--unpin-demos", "--out", str(tmp_path / "ppo2.zip")]) == 2
     assert "--unpin-demos: only SAC keeps demos in a replay buffer, not ppo" in capsys.readouterr().err
     assert main([*args, "--unpin-demos", "--out", str(tmp_path / "x.zip")]) == 2

@@ -281,6 +281,12 @@ def test_the_committed_demos_share_no_seed_with_any_evaluation_file():
         assert len(mine) == 200 and rec.env_id == V1, name
         assert not seeds & mine, name
         seeds |= mine
-    files = [load_scenario_file(p) for p in sorted((root / "agents" / "held_out").glob("*.yml"))]
+    held_out = sorted((root / "agents" / "held_out").glob("*.yml"))
+    validation = sorted((root / "agents" / "demo_data").glob("v1_validation_*.yml"))
+    assert len(validation) == 2
+    files = [load_scenario_file(p) for p in [*held_out, *validation]]
     for sc in [*builtin_scenarios(V1).values(), *files]:
         assert not seeds & set(range(sc.seed, sc.seed + 1000)), sc.name
+    for val in files[len(held_out) :]:  # validation episodes are none of the evaluation ones
+        for sc in [*builtin_scenarios(V1).values(), *files[: len(held_out)]]:
+            assert not set(range(val.seed, val.seed + val.episodes)) & set(range(sc.seed, sc.seed + 1000))

@@ -16,6 +16,7 @@ from gull_env.control.oracle_episode import EpisodeSpec, replay
 
 ROOT = Path(__file__).resolve().parents[1]
 NARROWED = "docs/data/oracle-v1-narrowed"
+VALIDATION = "agents/demo_data/v1_validation_oracle"
 #: every committed oracle.json -> its scenario (a built-in name, or a scenario file)
 FILES = {
     "docs/data/oracle-v0/windy/oracle.json": ("windy", False),
@@ -26,6 +27,8 @@ FILES = {
     f"{NARROWED}/r0.03/oracle.json": (f"{NARROWED}/randomized_r0.03.yml", True),
     "agents/demo_data/v1_train_still_r0.03/oracle.json": ("agents/demo_data/v1_train_still_r0.03.yml", True),
     "agents/demo_data/v1_train_windy_r0.03/oracle.json": ("agents/demo_data/v1_train_windy_r0.03.yml", True),
+    f"{VALIDATION}/v1_validation_still/oracle.json": ("agents/demo_data/v1_validation_still.yml", True),
+    f"{VALIDATION}/v1_validation_windy/oracle.json": ("agents/demo_data/v1_validation_windy.yml", True),
 }
 #: episodes replayed per file, spread evenly over it (both successes and failures)
 SAMPLE = 10

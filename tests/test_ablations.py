@@ -32,6 +32,10 @@ CHANGED = {
         "still_air_fraction": 0.4,
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",
     },
+    "ppo_v1_net128_bc4.yml": {
+        "demo_bc_steps": 4,
+        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",
+    },
     "ppo_v1_net128_bc8.yml": {
         "demo_bc_steps": 8,
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",

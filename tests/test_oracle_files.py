@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from agents.scenarios import oracle_scenario
-from gull_env.control.oracle_episode import EpisodeSpec, replay
+from gull_env.control.oracle_episode import replay
+from gull_env.control.oracle_run import episode_specs
 
 ROOT = Path(__file__).resolve().parents[1]
 NARROWED = "docs/data/oracle-v1-narrowed"
@@ -54,13 +55,12 @@ def test_committed_oracle_programs_replay_to_their_recorded_outcomes(path):
     scenario, is_file = FILES[path]
     sc = oracle_scenario(str(ROOT / scenario) if is_file else scenario, rec["env_id"], is_file)
     assert sc.env_id == rec["env_id"] and rec["first_seed"] == (None if sc.nominal else sc.seed)
-    options = dict(sc.reset_options) or None
+    specs = {spec.seed: spec for spec in episode_specs(sc, len(rec["episodes"]))}
     checked = 0
     for ep in _sample(rec["episodes"]):
         if not ep["alpha_program"]:
             continue
-        spec = EpisodeSpec(sc.env_id, dict(sc.env_kwargs), ep["seed"], options)
-        got = replay(spec, np.array([ep["alpha_program"]]))
+        got = replay(specs[ep["seed"]], np.array([ep["alpha_program"]]))
         assert (bool(got["success"][0]), got["outcome"][0]) == (ep["success"], ep["outcome"]), ep["seed"]
         if ep["success"]:
             assert abs(got["speed_mps"][0] - ep["touchdown_speed_mps"]) <= 1e-3, ep["seed"]

@@ -14,7 +14,7 @@ import hashlib
 from pathlib import Path
 
 from .agent_env import still_air
-from .hyperparams import demo_bc_steps
+from .hyperparams import demo_bc_linear, demo_bc_steps
 from .torch_threads import torch_threads
 
 
@@ -49,10 +49,10 @@ def load_demos(path, env_kwargs: dict, wrappers, env_id: str, wind: bool = False
     }
 
 
-def use_demos(model, algo: str, hp: dict, demos, seed: int, num_threads):
+def use_demos(model, algo: str, hp: dict, demos, seed: int, num_threads, n_timesteps: int):
     """Put the demos to use before training: SAC's buffer, or PPO's behaviour cloning (with the
-    torch threads of the training); the callback that clones during training, or None. ``hp`` has
-    passed :func:`check_demo_cloning`."""
+    torch threads of the training); the callback that clones during training (its steps decaying
+    over ``n_timesteps`` with ``lin_``), or None. ``hp`` has passed :func:`check_demo_cloning`."""
     demo_data, demo_record, pin_demos = demos
     steps = demo_bc_steps(hp)
     if demo_data is None:
@@ -69,7 +69,11 @@ def use_demos(model, algo: str, hp: dict, demos, seed: int, num_threads):
     with torch_threads(num_threads):
         demo_record["behaviour_cloning"] = clone_behaviour(model.policy, demo_data, gamma, seed=seed)
     demo_record["cloning_steps_per_rollout"] = steps
-    return None if steps is None else DemoCloningCallback(demo_data, steps, seed=seed)
+    if steps is None:
+        return None
+    linear = demo_bc_linear(hp)
+    demo_record["cloning_schedule"] = "linear" if linear else "constant"
+    return DemoCloningCallback(demo_data, steps, seed=seed, total_timesteps=n_timesteps if linear else None)
 
 
 def load_all_demos(demos, wind_demos, env_kwargs: dict, wrappers, env_id: str):

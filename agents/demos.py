@@ -279,12 +279,15 @@ class DemoCloningCallback(BaseCallback):
     The actor's mean action is pulled towards the demo actions (squared error, Adam at
     BC_LEARNING_RATE, BC_BATCH rows a step, its own optimiser kept across rollouts) between PPO's
     updates, so that the rollouts are collected by the policy that PPO then updates (its ratios
-    start at 1). The critic is left to PPO. ``steps_done`` counts the steps taken.
+    start at 1). The critic is left to PPO. ``steps_done`` counts the steps taken. With
+    ``total_timesteps`` T, the steps decay linearly: round(steps * (1 - t / T)) before the rollout that
+    starts at timestep t (``demo_bc_steps: lin_<steps>``).
     """
 
-    def __init__(self, demos: DemoTransitions, steps: int, seed: int = 0):
+    def __init__(self, demos: DemoTransitions, steps: int, seed: int = 0, total_timesteps: int | None = None):
         super().__init__()
         self.demos, self.steps, self.steps_done = demos, int(steps), 0
+        self.total = None if total_timesteps is None else max(int(total_timesteps), 1)
         self._rng = np.random.default_rng(seed)
         self._opt = None
 
@@ -298,7 +301,7 @@ class DemoCloningCallback(BaseCallback):
             self._obs = torch.as_tensor(self.demos.obs, device=policy.device)
             self._actions = torch.as_tensor(self.demos.actions, device=policy.device)
         policy.set_training_mode(True)
-        for _ in range(self.steps):
+        for _ in range(self.steps_now()):
             idx = torch.as_tensor(self._rng.integers(0, len(self.demos), BC_BATCH))
             loss = _actor_loss(policy, self._obs[idx], self._actions[idx])
             self._opt.zero_grad()
@@ -306,6 +309,12 @@ class DemoCloningCallback(BaseCallback):
             self._opt.step()
             self.steps_done += 1
         policy.set_training_mode(False)
+
+    def steps_now(self) -> int:
+        """The cloning steps before the rollout that starts now (at ``num_timesteps``)."""
+        if self.total is None:
+            return self.steps
+        return int(round(self.steps * max(0.0, 1.0 - self.num_timesteps / self.total)))
 
     def _on_step(self) -> bool:
         return True

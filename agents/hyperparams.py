@@ -207,14 +207,27 @@ def still_air_fraction(hp: dict, where: str = "hyperparameters") -> float | None
 
 
 def demo_bc_steps(hp: dict, where: str = "hyperparameters") -> int | None:
-    """``demo_bc_steps`` of ``hp`` (None without it): an integer >= 1, the behaviour-cloning minibatch
-    steps on the demos before each rollout (PPO with demos); ValueError naming ``where``."""
+    """``demo_bc_steps`` of ``hp`` (None without it): the behaviour-cloning minibatch steps on the demos
+    before each rollout (PPO with demos), an integer >= 1; written ``lin_<K>``, the first rollout's K
+    (see :func:`demo_bc_linear`). ValueError naming ``where``."""
     value = hp.get("demo_bc_steps")
     if value is None:
         return None
+    text = value[4:] if isinstance(value, str) and value.startswith("lin_") else None
+    if text is not None and text.isdigit() and int(text) >= 1:
+        return int(text)
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{where}: demo_bc_steps must be an integer >= 1, got {value!r}")
+        raise ValueError(
+            f"{where}: demo_bc_steps must be an integer >= 1 or lin_<integer >= 1>, got {value!r}"
+        )
     return int(value)
+
+
+def demo_bc_linear(hp: dict) -> bool:
+    """True if ``demo_bc_steps`` is written ``lin_<K>``: round(K * (1 - t / T)) steps before the rollout
+    that starts at timestep t of T, as rl-zoo3's ``lin_`` schedules decay to 0 over training."""
+    value = hp.get("demo_bc_steps")
+    return isinstance(value, str) and value.startswith("lin_")
 
 
 #: keys that rl-zoo3 lets be written "lin_<initial value>" (a linear decay to 0 over training)

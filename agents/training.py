@@ -177,7 +177,7 @@ def _train_into(
         later = (int(round(frac * n_timesteps)), venv)
         if not 0 < later[0] < n_timesteps:
             raise ValueError(f"still_air_fraction {frac} of {n_timesteps} timesteps leaves a phase empty")
-    cloning = use_demos(model, algo, hp, (demo_data, demo_record, pin_demos), seed, num_threads)
+    cloning = use_demos(model, algo, hp, (demo_data, demo_record, pin_demos), seed, num_threads, n_timesteps)
     demo_s = time.perf_counter() - t0 if demo_data is not None else 0.0
     curve = None
     if curve_path is not None:

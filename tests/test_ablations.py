@@ -36,6 +36,10 @@ CHANGED = {
         "demo_bc_steps": 4,
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",
     },
+    "ppo_v1_net128_bclin8.yml": {
+        "demo_bc_steps": "lin_8",
+        "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",
+    },
     "ppo_v1_net128_bc8.yml": {
         "demo_bc_steps": 8,
         "policy_kwargs": "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))",

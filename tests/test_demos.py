@@ -231,8 +231,39 @@ def test_demo_bc_steps_clone_before_each_rollout_and_need_ppo_with_demos(flare_r
     assert "demo_bc_steps: only PPO clones demos" in capsys.readouterr().err
     assert not (tmp_path / "none.zip").exists()
     for bad in (0, True, 2.5):
-        with pytest.raises(ValueError, match=f"f.yml: demo_bc_steps must be an integer >= 1, got {bad!r}"):
+        with pytest.raises(
+            ValueError,
+            match=f"f.yml: demo_bc_steps must be an integer >= 1 or lin_<integer >= 1>, got {bad!r}",
+        ):
             demo_bc_steps({"demo_bc_steps": bad}, "f.yml")
+
+
+def test_a_linear_cloning_schedule_decays_to_zero_over_training(flare_record, tmp_path, capsys):
+    from agents.demos import DemoCloningCallback
+    from agents.hyperparams import demo_bc_linear, demo_bc_steps
+
+    cb = DemoCloningCallback(None, 8, total_timesteps=1000)
+    got = []
+    for t in (0, 250, 500, 937, 938, 1000, 1200):
+        cb.num_timesteps = t
+        got.append(cb.steps_now())
+    assert got == [8, 6, 4, 1, 0, 0, 0]  # round(8 (1 - t/T)), never below 0
+    constant = DemoCloningCallback(None, 8)
+    constant.num_timesteps = 1000
+    assert constant.steps_now() == 8
+    hp = {"demo_bc_steps": "lin_8"}
+    assert (demo_bc_steps(hp), demo_bc_linear(hp)) == (8, True)
+    assert (demo_bc_steps({"demo_bc_steps": 8}), demo_bc_linear({"demo_bc_steps": 8})) == (8, False)
+    for bad in ("lin_0", "lin_", "lin_2.5", "8"):
+        with pytest.raises(ValueError, match=f"f.yml: demo_bc_steps must be .* got {bad!r}"):
+            demo_bc_steps({"demo_bc_steps": bad}, "f.yml")
+    path, _ = flare_record
+    out = tmp_path / "ppo.zip"
+    conf = "docs/ablations/ppo_v1_net128_bclin8.yml"
+    args = ["train", "--env-id", V1, "--timesteps", "64", "--no-progress", "--conf-file", conf]
+    assert main([*args, "--algo", "ppo", "--demos", str(path), "--out", str(out)]) == 0
+    rec = json.loads(out.with_suffix(".json").read_text())["demos"]
+    assert rec["cloning_schedule"] == "linear" and rec["cloning_steps_during_training"] == 8  # t = 0
 
 
 def test_discounted_returns_start_again_after_each_terminal_state():

@@ -8,7 +8,12 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-__all__ = ["LearningCurveCallback", "EntropyScheduleCallback"]
+__all__ = ["LearningCurveCallback", "EntropyScheduleCallback", "linear_remaining"]
+
+
+def linear_remaining(num_timesteps: int, total_timesteps: int) -> float:
+    """1 - t / T, not below 0: the factor of rl-zoo3's ``lin_`` schedules at timestep t of T."""
+    return max(0.0, 1.0 - num_timesteps / total_timesteps)
 
 
 def LearningCurveCallback(make_policy, path, every: int, episodes: int, scenario: str):
@@ -93,7 +98,7 @@ def EntropyScheduleCallback(start: float, total_timesteps: int):
             self.start, self.total = float(start), max(int(total), 1)
 
         def _on_rollout_end(self) -> None:  # PPO.train() follows, with this coefficient
-            self.model.ent_coef = self.start * max(0.0, 1.0 - self.num_timesteps / self.total)
+            self.model.ent_coef = self.start * linear_remaining(self.num_timesteps, self.total)
 
         def _on_step(self) -> bool:
             return True

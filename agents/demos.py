@@ -23,6 +23,8 @@ import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 
+from .callbacks import linear_remaining
+
 __all__ = [
     "DemoTransitions",
     "check_demo_seeds",
@@ -314,7 +316,7 @@ class DemoCloningCallback(BaseCallback):
         """The cloning steps before the rollout that starts now (at ``num_timesteps``)."""
         if self.total is None:
             return self.steps
-        return int(round(self.steps * max(0.0, 1.0 - self.num_timesteps / self.total)))
+        return int(round(self.steps * linear_remaining(self.num_timesteps, self.total)))
 
     def _on_step(self) -> bool:
         return True

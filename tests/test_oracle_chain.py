@@ -24,18 +24,19 @@ def _values(nlp, name, args):
 
 @needs_compiler
 @pytest.mark.parametrize(
-    "env_id, kwargs, n_frames, objective, exact",
+    "env_id, kwargs, n_frames, objective, exact, elastic",
     [
-        ("GullLanding-v0", {}, 18, "min_speed", True),
-        ("GullLanding-v1", {}, 12, "stall_distance", False),
-        ("GullLanding-v1", {"wing_lag_s": 0.02}, 12, "weighted", True),  # the wing angle is a state
-        ("GullLanding-v1", {"wing_lag_s": 0.02}, 12, "time", False),
+        ("GullLanding-v0", {}, 18, "min_speed", True, False),
+        ("GullLanding-v0", {}, 18, "min_speed", True, True),  # with the slacks
+        ("GullLanding-v1", {}, 12, "stall_distance", False, True),
+        ("GullLanding-v1", {"wing_lag_s": 0.02}, 12, "weighted", True, False),  # the wing angle is a state
+        ("GullLanding-v1", {"wing_lag_s": 0.02}, 12, "time", False, True),
     ],
 )
-def test_the_compiled_nlp_evaluates_as_the_inline_one(env_id, kwargs, n_frames, objective, exact):
+def test_the_compiled_nlp_evaluates_as_the_inline_one(env_id, kwargs, n_frames, objective, exact, elastic):
     kp = setup_episode(EpisodeSpec(env_id, kwargs, None, {"nominal": True})).kp
-    inline = nlp_of(kp, n_frames, objective, exact, NLPSettings())
-    chain = nlp_of(kp, n_frames, objective, exact, NLPSettings(compiled=True))
+    inline = nlp_of(kp, n_frames, objective, exact, NLPSettings(elastic=elastic))
+    chain = nlp_of(kp, n_frames, objective, exact, NLPSettings(compiled=True, elastic=elastic))
     assert chain.solver is not inline.solver
     rng = np.random.default_rng(3)
     for name in FUNCTIONS:

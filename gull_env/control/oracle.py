@@ -67,6 +67,7 @@ class OracleOptions:
     fail_patience: int = 5  # while nothing succeeded: steps of FAIL_STEP sub-steps tried past the best
     ipopt: tuple = ()  # extra Ipopt options, (name, value) pairs
     compiled: bool = True  # derivatives through one compiled frame where a C compiler works (oracle_chain)
+    elastic: bool = False  # path, event, region rows relaxed by penalised slacks (faster; may miss landings)
 
 
 #: the default search

@@ -86,17 +86,18 @@ def frame_parts(kp, eps: float, exact: bool):
     )
 
 
-def chain_solver(kp, eps: float, exact: bool, X, U, Y, W, modes, p, f, g, options: dict):
+def chain_solver(kp, eps: float, exact: bool, X, U, Y, W, modes, p, f, g, options: dict, extra=None):
     """Ipopt on the NLP (f, g) written in the frame outputs ``Y`` (one column per frame), Y = F(X, U).
 
     ``X`` (ns, n + 1) states (row 4: the wing angle when ns is 5), ``U`` (n,) commands, ``W`` (2, n)
-    the wind, ``modes`` (4, stages n) the pieces: SX symbols; ``p`` the parameter vector.
+    the wind, ``modes`` (4, stages n) the pieces: SX symbols; ``p`` the parameter vector; ``extra``
+    more decision variables after the commands (the elastic slacks), outside every frame.
     """
     ca = casadi()
     F, JF, HF = frame_parts(kp, eps, exact)
     ns, n = X.shape[0], X.shape[1] - 1
     dim_y, n_st = Y.shape[0], modes.shape[1] // n
-    z, yv = ca.vertcat(ca.vec(X), U), ca.vec(Y)
+    z, yv = ca.vertcat(ca.vec(X), U, *([] if extra is None else [extra])), ca.vec(Y)
     nz = z.shape[0]
     calls, jac, hess_k, rows, cols, h_rows, h_cols = [], [], [], [], [], [], []
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])

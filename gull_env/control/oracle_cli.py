@@ -76,6 +76,12 @@ def add_oracle_parser(sub, resolve_scenario=None) -> argparse.ArgumentParser:
         action="store_true",
         help="evaluate the NLPs inline on CasADi's virtual machine (no C compiler used; slower)",
     )
+    p.add_argument(
+        "--elastic",
+        action="store_true",
+        help="relax the path, event and region rows by penalised slacks: faster where most event "
+        "sub-steps admit no landing (windy), but it can miss a landing the default finds (docs/oracle.md)",
+    )
     p.add_argument("--out", required=True, help="output directory (oracle.json; --flight: flight.json)")
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=lambda a: run_oracle_command(a, resolve_scenario))
@@ -110,7 +116,9 @@ def run_oracle_command(a, resolve_scenario=None) -> int:
         check_dir_target(a.out, a.force, where=f"--out {a.out}", names=names)  # before any computing
         casadi()
         base = THOROUGH_OPTIONS if a.thorough else DEFAULT_OPTIONS
-        opts = replace(base, max_alpha_rate_radps=a.max_alpha_rate, compiled=not a.no_compile)
+        opts = replace(
+            base, max_alpha_rate_radps=a.max_alpha_rate, compiled=not a.no_compile, elastic=a.elastic
+        )
         if a.flight:
             from .oracle_flight import compare_flight, write_comparison
 

@@ -16,6 +16,15 @@ plane; v0: still approaching the top); the frame-boundary states before the even
 region (simple bounds: behind the overshoot line, above the water, below ``z_max_m``, speed
 components below ``v_max_mps``). Rows and bounds of other segments are switched off by infinite
 bounds, so the same solver serves them all.
+
+Elastic NLPs (``NLPSettings.elastic``, an option of the search): the path rows, the event rows and the
+region's bounds on x (not past the top) and z (above the water), now rows, are each relaxed by a
+penalised slack (ELASTIC_ROWS). Where no event can happen in segment m (most often: later than the
+gull can hold off the top), a hard NLP ends only after Ipopt's restoration phase has shown it
+infeasible; the elastic one converges, with a positive slack, in about as many iterations as a
+feasible solve. Where the rows can hold, the penalty is exact and the slacks end at zero; but from
+a start near a landing an elastic solve can end at a penalised infeasible point where the hard
+NLP's restoration phase finds the landing (docs/oracle.md, "Elastic rows").
 """
 
 from __future__ import annotations
@@ -46,6 +55,15 @@ IPOPT_OPTIONS = {
 IPOPT_EXACT = {"ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
 #: weight of the squared change of the command between frames (only to make flat optima unique)
 SMOOTHING_WEIGHT = 1e-5
+#: elastic NLPs: the rows of each group relaxed by ELASTIC_UNIT * s (one slack s >= 0 per group), and
+#: ELASTIC_WEIGHT * s added to the objective. An exact penalty: where the rows can hold with
+#: multipliers below ELASTIC_WEIGHT / ELASTIC_UNIT, the optimum has s = 0; where they cannot, Ipopt
+#: still converges (to the least penalised violation) instead of proving infeasibility.
+ELASTIC_ROWS = ("path", "event", "box")
+ELASTIC_UNIT = 1e-3
+ELASTIC_WEIGHT = 100.0
+#: and Ipopt's Hessian perturbation capped: a solve that would need more stops (infeasible to us)
+IPOPT_ELASTIC = {"ipopt.max_hessian_perturbation": 1e10}
 #: the event may lie in any sub-step of the last WINDOW_FRAMES frames of a built NLP
 WINDOW_FRAMES = 6
 INF = math.inf
@@ -61,13 +79,14 @@ class NLPSettings:
     smooth_max_iter: int = 40
     ipopt: tuple = ()
     compiled: bool = False  # derivatives through one compiled frame (oracle_chain), else inline
+    elastic: bool = False  # the path, event and region rows relaxed by penalised slacks (ELASTIC_*)
 
     @classmethod
     def of(cls, opts) -> NLPSettings:
         """The settings of an OracleOptions (``compiled`` only where a C compiler works)."""
         compiled = bool(opts.compiled) and compiler_works()
         rate, ipopt = opts.max_alpha_rate_radps, tuple(opts.ipopt)
-        return cls(rate, opts.eps_rad, opts.max_iter, opts.smooth_max_iter, ipopt, compiled)
+        return cls(rate, opts.eps_rad, opts.max_iter, opts.smooth_max_iter, ipopt, compiled, opts.elastic)
 
 
 @dataclass
@@ -85,6 +104,7 @@ class OracleNLP:
     n_event_rows: int  # rows per candidate event segment
     lbg: np.ndarray  # every row active (the event rows switched off)
     ubg: np.ndarray
+    n_slack: int = 0  # elastic: the slacks of ELASTIC_ROWS, after the commands
 
     @property
     def n_segments(self) -> int:
@@ -100,7 +120,11 @@ class OracleNLP:
     def split(self, xopt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(states (n_state, N+1), commands (N,)) of a solution vector."""
         ns, n = self.n_state, self.n_frames
-        return xopt[: ns * (n + 1)].reshape(n + 1, ns).T, xopt[ns * (n + 1) :]
+        return xopt[: ns * (n + 1)].reshape(n + 1, ns).T, xopt[ns * (n + 1) : ns * (n + 1) + n]
+
+    def slack(self, xopt: np.ndarray) -> np.ndarray:
+        """The slack variables of a solution vector (empty unless elastic)."""
+        return xopt[xopt.size - self.n_slack :] if self.n_slack else xopt[:0]
 
     def params(self, x0, wind, buoy, lam: float, modes: np.ndarray, m: int) -> np.ndarray:
         """The parameter vector of a solve with the event in segment ``m``."""
@@ -131,8 +155,14 @@ class OracleNLP:
         lbx[0], ubx[0] = -INF, INF  # the start is an equality row
         ul = np.full(n, float(kp.action_low)) if u_lo is None else np.maximum(u_lo, kp.action_low)
         uh = np.full(n, float(kp.action_high)) if u_hi is None else np.minimum(u_hi, kp.action_high)
-        lbx, ubx = np.concatenate([lbx.ravel(), ul]), np.concatenate([ubx.ravel(), uh])
+        zs = np.zeros(self.n_slack)
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if "box" in self.n_rows:  # elastic: x's upper and z's lower bounds are rows
+            lbx[:, 1], ubx[:, 0] = -INF, INF
+            bx, bz = np.split(np.arange(self.n_rows["box"].start, self.n_rows["box"].stop), 2)
+            off = np.arange(1, n + 1) > k_event
+            ubg[bx[off]], lbg[bz[off]] = INF, -INF
+        lbx, ubx = np.concatenate([lbx.ravel(), ul, zs]), np.concatenate([ubx.ravel(), uh, zs + INF])
         if "alpha" in self.n_rows and alpha_lo is not None:
             lbg[self.n_rows["alpha"]], ubg[self.n_rows["alpha"]] = alpha_lo, alpha_hi
         path = self.n_rows["path"]  # one row per sub-step point 1 .. n_segments - 1 (views)
@@ -186,6 +216,23 @@ def _clear(kp, pts, buoy, i):
     return (p[0] - buoy[0]) * (p[0] - prev[0]) + (p[1] - buoy[1]) * (p[1] - prev[1]), -INF, 0.0
 
 
+def _soft(row, S, i):
+    """``row`` (expr, lo, hi), one-sided, relaxed by ELASTIC_UNIT * S[i] (unchanged when S is None)."""
+    if S is None:
+        return row
+    expr, lo, hi = row
+    return (expr - ELASTIC_UNIT * S[i], lo, hi) if math.isfinite(hi) else (expr + ELASTIC_UNIT * S[i], lo, hi)
+
+
+def _box_rows(kp, X, buoy, s):
+    """Elastic: the region bounds that stop a late event (not past the top, above the water) as rows
+    of every frame boundary 1 .. n, relaxed by ELASTIC_UNIT * ``s`` (OracleNLP.bounds switches off
+    those after the event's frame)."""
+    reach, n = kp.capture_radius_m - MARGIN_M, X.shape[1] - 1
+    rows = [(X[0, k] - buoy[0] - ELASTIC_UNIT * s, -INF, reach) for k in range(1, n + 1)]
+    return rows + [(X[1, k] + ELASTIC_UNIT * s, kp.water_z_m + 0.01, INF) for k in range(1, n + 1)]
+
+
 def _stall_term(ca, kp, a, b, alpha):
     on = 0.5 * (1.0 + ca.tanh((alpha - kp.alpha_stall_rad) / STALL_SHARPNESS_RAD))
     return on * ca.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + 1e-12), on
@@ -204,7 +251,7 @@ def _objective(kp, objective, speed2, time_s, dist, stall_t, lam, ca):
 
 
 def _solver_options(settings: NLPSettings, exact: bool) -> dict:
-    extra = IPOPT_EXACT if exact else {}
+    extra = {**(IPOPT_EXACT if exact else {}), **(IPOPT_ELASTIC if settings.elastic else {})}
     max_iter = settings.max_iter if exact else settings.smooth_max_iter
     return {**IPOPT_OPTIONS, **extra, "ipopt.max_iter": max_iter, **dict(settings.ipopt)}
 
@@ -282,11 +329,14 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
 
     if ns == 5:  # the stage alphas (bounded by the pieces when exact)
         add("alpha", [(a, kp.alpha_low_rad, kp.alpha_high_rad) for a in ca.vertsplit(ca.vertcat(*alphas))])
-    add("path", [_clear(kp, pts, buoy, i) for i in range(1, n_seg)])
+    S = ca.SX.sym("S", len(ELASTIC_ROWS)) if settings.elastic else None
+    add("path", [_soft(_clear(kp, pts, buoy, i), S, 0) for i in range(1, n_seg)])
+    if S is not None:
+        add("box", _box_rows(kp, X, buoy, S[2]))
     stall = objective in ("stall_distance", "stall_time", "weighted")
     terms = _segment_terms(ca, kp, pts, seg_alphas, buoy, e, before, first, stall)
     ev_rows, speed2, time_s, dist, stall_t = terms
-    add("event", ev_rows)
+    add("event", [_soft(r, S, 1) for r in ev_rows])
     extra = []
     if objective != "min_speed":
         safe = kp.safe_speed_mps - 1e-3
@@ -297,13 +347,14 @@ def nlp_of(kp, n_frames: int, objective: str, exact: bool, settings: NLPSettings
     add("extra", extra)
     f = _objective(kp, objective, speed2, time_s, dist, stall_t, lam, ca)
     f += SMOOTHING_WEIGHT * ca.sumsqr(U[1:] - U[:-1])
+    if S is not None:
+        f += ELASTIC_WEIGHT * ca.sum1(S)
     p = ca.vertcat(x0, ca.vec(W), buoy, lam, ca.vec(modes), e, before)
     g, options = ca.vertcat(*g), _solver_options(settings, exact)
     if Y is None:
-        nlp = {"x": ca.vertcat(ca.vec(X), U), "p": p, "f": f, "g": g}
+        nlp = {"x": ca.vertcat(ca.vec(X), U, *([] if S is None else [S])), "p": p, "f": f, "g": g}
         solver = ca.nlpsol("oracle", "ipopt", nlp, options)
     else:
-        solver = chain_solver(kp, settings.eps_rad, exact, X, U, Y, W, modes, p, f, g, options)
-    return OracleNLP(
-        solver, kp, n, ns, n_st, sub, first, rows, 4 if kp.rules > 0 else 3, np.array(lbg), np.array(ubg)
-    )
+        solver = chain_solver(kp, settings.eps_rad, exact, X, U, Y, W, modes, p, f, g, options, S)
+    n_ev, n_slack = 4 if kp.rules > 0 else 3, 0 if S is None else len(ELASTIC_ROWS)
+    return OracleNLP(solver, kp, n, ns, n_st, sub, first, rows, n_ev, np.array(lbg), np.array(ubg), n_slack)

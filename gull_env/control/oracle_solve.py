@@ -17,7 +17,7 @@ import numpy as np
 
 from .oracle_episode import Episode
 from .oracle_model import casadi, frame_functions, held, piece_table
-from .oracle_nlp import WINDOW_FRAMES, NLPSettings, nlp_of
+from .oracle_nlp import ELASTIC_ROWS, ELASTIC_UNIT, WINDOW_FRAMES, NLPSettings, nlp_of
 
 __all__ = ["solve_event", "nlp_for"]
 
@@ -123,9 +123,34 @@ def _bounds(ep: Episode, nlp, m: int, lo=None, hi=None):
     return nlp.bounds(ep.buoy, m, alpha_lo=lo, alpha_hi=hi)
 
 
+#: an elastic solve holds the relaxed rows (every slack at most this) or counts as infeasible
+SLACK_TOL = 1e-6
+
+
+def _with_slacks(nlp, x_init: np.ndarray, p: np.ndarray, lbg, ubg) -> np.ndarray:
+    """``x_init`` (states and commands, any slacks dropped) with each elastic slack set to the
+    largest violation of its rows there (in ELASTIC_UNIT), so that the start holds every row."""
+    if not nlp.n_slack:
+        return x_init
+    core = nlp.n_state * (nlp.n_frames + 1) + nlp.n_frames
+    x = np.concatenate([x_init[:core], np.zeros(nlp.n_slack)])
+    g = np.asarray(nlp.solver.get_function("nlp_g")(x, p)).ravel()
+    with np.errstate(invalid="ignore"):
+        v = np.nan_to_num(np.maximum(lbg - g, 0.0) + np.maximum(g - ubg, 0.0), nan=0.0, posinf=0.0)
+    for i, name in enumerate(ELASTIC_ROWS):
+        part = v[nlp.n_rows[name]]
+        x[core + i] = (part.max() if part.size else 0.0) / ELASTIC_UNIT + 1e-3
+    return x
+
+
 def _solve(nlp, x_init: np.ndarray, p: np.ndarray, bounds):
-    """(x, multipliers of the stage alphas, objective, converged) of one Ipopt solve, or None."""
+    """(x, multipliers of the stage alphas, objective, converged) of one Ipopt solve, or None.
+
+    ``converged``: Ipopt succeeded and, on an elastic NLP, every slack is at most SLACK_TOL (else
+    the rows cannot all hold at this event sub-step, as a hard NLP's infeasible end says).
+    """
     lbx, ubx, lbg, ubg = bounds
+    x_init = _with_slacks(nlp, x_init, p, lbg, ubg)
     try:
         sol = nlp.solver(x0=np.clip(x_init, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     except RuntimeError:  # an evaluation error inside Ipopt: no answer from this start
@@ -136,8 +161,10 @@ def _solve(nlp, x_init: np.ndarray, p: np.ndarray, bounds):
     if "alpha" in nlp.n_rows:
         mult = np.asarray(sol["lam_g"]).ravel()[nlp.n_rows["alpha"]]
     else:
-        mult = np.asarray(sol["lam_x"]).ravel()[nlp.n_state * (nlp.n_frames + 1) :]
-    return x, mult, float(sol["f"]), bool(nlp.solver.stats()["success"])
+        first = nlp.n_state * (nlp.n_frames + 1)
+        mult = np.asarray(sol["lam_x"]).ravel()[first : first + nlp.n_frames]
+    feasible = bool(np.all(nlp.slack(x) <= SLACK_TOL))
+    return x, mult, float(sol["f"]), bool(nlp.solver.stats()["success"]) and feasible
 
 
 def _switch(kp, alphas: np.ndarray, lam: np.ndarray, crossed: set, tol: float = 1e-6):

@@ -217,7 +217,8 @@ def _clear(kp, pts, buoy, i):
 
 
 def _soft(row, S, i):
-    """``row`` (expr, lo, hi), one-sided, relaxed by ELASTIC_UNIT * S[i] (unchanged when S is None)."""
+    """``row`` (expr, lo, hi) relaxed by ELASTIC_UNIT * S[i] on its finite upper side, else on its
+    lower side (unchanged when S is None). v0's 0 <= |q|^2 <= r^2 is relaxed above; 0 never binds."""
     if S is None:
         return row
     expr, lo, hi = row

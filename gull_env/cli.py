@@ -331,7 +331,14 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _on_sigterm(signum, frame):  # noqa: ARG001
-    """SIGTERM as SystemExit, so that staged outputs are cleaned up and locks released."""
+    """SIGTERM as SystemExit, so that staged outputs are cleaned up and locks released.
+
+    Noted first (gull_env.core.outputs.note_termination): where the exception is lost, no staged
+    output is renamed into place and the command still exits with 128 + signum.
+    """
+    from .core.outputs import note_termination
+
+    note_termination(signum)
     raise SystemExit(128 + signum)
 
 
@@ -343,14 +350,18 @@ def main(argv=None) -> int:
     ``--debug`` they raise, with their traceback; anything else (a bug) always does.
     """
     from .core.checks import MissingExtraError
+    from .core.outputs import note_termination, termination_requested
 
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = None
+    note_termination(None)
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return args.func(args)
+        code = args.func(args)
+        signum = termination_requested()  # a SIGTERM whose SystemExit was lost on the way
+        return code if signum is None else 128 + signum
     except (ValueError, OSError, MissingExtraError) as exc:
         if args.debug:
             raise

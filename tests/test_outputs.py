@@ -112,6 +112,24 @@ def test_an_interrupted_force_run_leaves_the_old_output_whole(tmp_path):
     assert _leftovers(tmp_path, "rep") == []  # no staging directory, no lock
 
 
+def test_a_termination_whose_exception_was_lost_still_keeps_the_old_output(tmp_path):
+    # a SIGTERM handler that runs inside a finaliser has its SystemExit ignored; the note it left
+    # must still stop the staged output from replacing the old one
+    out = tmp_path / "res"
+    with outputs.staged_dir(out, force=False, where="--out res") as tmp:
+        (tmp / "a.txt").write_text("old")
+    try:
+        with pytest.raises(SystemExit) as stop, outputs.staged_dir(out, force=True, where="--out res") as tmp:
+            (tmp / "a.txt").write_text("new")
+            outputs.note_termination(signal.SIGTERM)  # the handler ran; its exception went nowhere
+        assert stop.value.code == 128 + signal.SIGTERM
+        assert outputs.termination_requested() == signal.SIGTERM
+    finally:
+        outputs.note_termination(None)
+    assert (out / "a.txt").read_text() == "old" and _leftovers(tmp_path, "res") == []
+    assert outputs.termination_requested() is None
+
+
 def test_two_concurrent_writers_give_one_result_and_one_clear_refusal(tmp_path):
     out = tmp_path / "rep"
     first = _gull("reproduce", "--out", str(out), "--no-progress")

@@ -7,7 +7,8 @@ Every command that writes results goes through this module:
   longer runs on this host is taken over);
 - :func:`staged_dir` gives a temporary directory beside ``--out`` and renames it into place
   only when the command has finished; with ``force`` the old output is replaced only then,
-  so an interrupted run leaves the old output whole;
+  so an interrupted run leaves the old output whole (also where a SIGTERM handler's exception
+  was lost: :func:`note_termination`);
 - :func:`staged_files` does the same for a set of files (a model and its JSON);
 - :func:`write_text` writes one file by a rename, and never replaces an existing file
   unless ``force``;
@@ -37,9 +38,11 @@ __all__ = [
     "check_dir_target",
     "check_file_targets",
     "dumps_json",
+    "note_termination",
     "output_lock",
     "staged_dir",
     "staged_files",
+    "termination_requested",
     "write_json",
     "write_text",
 ]
@@ -47,6 +50,30 @@ __all__ = [
 
 class OutputBusyError(FileExistsError):
     """Another process is writing the same output."""
+
+
+#: termination requests (signal numbers) noted by the command line's SIGTERM handler: a staged
+#: output is then never renamed into place, even where the handler's SystemExit was lost (a signal
+#: handler that runs inside a finaliser or a callback from C has its exception ignored)
+_TERMINATION: list[int] = []
+
+
+def note_termination(signum: int | None) -> None:
+    """Note a termination request (``None``: forget every earlier one)."""
+    if signum is None:
+        _TERMINATION.clear()
+    else:
+        _TERMINATION.append(int(signum))
+
+
+def termination_requested() -> int | None:
+    """The signal number of the last termination request noted, or None."""
+    return _TERMINATION[-1] if _TERMINATION else None
+
+
+def _refuse_if_terminated() -> None:
+    if _TERMINATION:
+        raise SystemExit(128 + _TERMINATION[-1])
 
 
 def _lock_path(target: Path) -> Path:
@@ -190,6 +217,7 @@ def staged_dir(
         tmp = _stage(out)
         try:
             yield tmp
+            _refuse_if_terminated()
             if out.exists():
                 old = _fresh_dir(out.parent, f".{out.name}.old-")
                 os.replace(out, old / out.name)
@@ -217,6 +245,7 @@ def staged_files(
         try:
             staged = [tmp / f"{i}_{t.name}" for i, t in enumerate(targets)]
             yield staged
+            _refuse_if_terminated()
             for src, dst in zip(staged, targets, strict=True):
                 if src.exists():
                     dst.parent.mkdir(parents=True, exist_ok=True)

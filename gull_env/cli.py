@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
 from pathlib import Path
 
+from .core.checks import check_positive_int
 from .core.constants import SIM_DT_S
 
 __all__ = ["main"]
@@ -83,6 +85,29 @@ def _seed_list(text: str) -> list[int]:
     return seeds
 
 
+def _mpc_settings(args) -> dict:
+    """The MPC variants' settings of ``gull evaluate``'s --mpc-* options, --workers and --scheduler."""
+    from .control.mpc import MPCOptions
+
+    if args.workers is not None:
+        check_positive_int("--workers", args.workers)
+    for flag, value in (
+        ("--mpc-replan-every", args.mpc_replan_every),
+        ("--mpc-horizon-frames", args.mpc_horizon),
+    ):
+        if value is not None:
+            check_positive_int(flag, value)
+    if not (math.isfinite(args.mpc_wind_filter_s) and 0 < args.mpc_wind_filter_s <= 10):
+        raise ValueError(f"--mpc-wind-filter-s must be in (0, 10] s, got {args.mpc_wind_filter_s!r}")
+    opts = MPCOptions(
+        replan_every=args.mpc_replan_every,
+        horizon_frames=args.mpc_horizon,
+        wind_model=args.mpc_wind,
+        wind_filter_s=args.mpc_wind_filter_s,
+    )
+    return {"opts": opts, "workers": args.workers, "scheduler": args.scheduler}
+
+
 def _cmd_evaluate(args) -> int:
     _needs_agents("gull evaluate")
     from agents.evaluate.evaluation import evaluate
@@ -102,6 +127,7 @@ def _cmd_evaluate(args) -> int:
         force=args.force,
         progress=not args.no_progress,
         allow_code=args.allow_code,
+        mpc=_mpc_settings(args),
     )
     print((Path(args.out) / "evaluation.md").read_text())
     for text in res["warnings"]:
@@ -293,6 +319,54 @@ def _add_evaluate(sub, scenarios) -> None:  # noqa: ARG001  (the built-in names 
     _add_allow_code(p, "a model's .json")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    m = p.add_argument_group(
+        "MPC",
+        "the causal model-predictive controller, policies mpc (true model), mpc-coef+10, mpc-coef-10, "
+        "mpc-mass+5, mpc-mass-5, mpc-still-air (model errors); GullLanding-v1 only, one process per "
+        "episode (docs/explanation/mpc.md)",
+    )
+    m.add_argument(
+        "--mpc-replan-every",
+        type=int,
+        default=3,
+        metavar="K",
+        help="re-plan every K frames (default: %(default)s)",
+    )
+    m.add_argument(
+        "--mpc-horizon-frames",
+        dest="mpc_horizon",
+        type=int,
+        default=None,
+        metavar="H",
+        help="the perch must lie within H frames of now (default: the episode's time limit)",
+    )
+    m.add_argument(
+        "--mpc-wind",
+        choices=("hold", "filter"),
+        default="hold",
+        help="the wind forecast: the last estimate from the sensed airflow held, or an exponential "
+        "filter of the estimates (default: %(default)s; mpc-still-air ignores the airflow)",
+    )
+    m.add_argument(
+        "--mpc-wind-filter-s",
+        type=float,
+        default=0.1,
+        metavar="S",
+        help="time constant of --mpc-wind filter [s] (default: %(default)s)",
+    )
+    m.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes for the MPC's episodes, >= 1 (default: every core)",
+    )
+    m.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="SPEC",
+        help="run the MPC's episodes on Dask: local:N, tcp://host:8786 or tls://host:8786 (the [cluster] "
+        "extra; whoever reaches a scheduler can run code here: docs/explanation/security.md)",
+    )
     p.set_defaults(func=_cmd_evaluate)
 
 

@@ -33,6 +33,8 @@ from .episodes import (
     run_episodes,
     summarise,
 )
+from .gap import gap_rows, reference_record
+from .mpc_runs import MPC_REFERENCE, MPC_VARIANTS, MPCRunner, is_mpc, timing_summary
 from .oracle_compare import compare_with_oracle, nominal_program, oracle_row, oracles_for, search_warning
 from .report import FLARE_ALPHA_RAD, FULL_FLARE_ALPHA_RAD, markdown_table
 from .seeds import agent_model_files, evaluate_seeds, seed_models
@@ -107,8 +109,12 @@ def default_policies(env_id: str = ENV_ID) -> tuple[str, ...]:
     return tuple(n for n in POLICY_NAMES if n in HAND_POLICIES or agent_model_files(n, env_id)[0].exists())
 
 
-def resolve_policies(names, model_dir=None, *, allow_code: bool = False, env_id: str = ENV_ID) -> dict:
-    """{name: policy}: hand-written ones by name, agents from ``model_dir`` (:func:`agent_model_files`)."""
+def resolve_policies(
+    names, model_dir=None, *, allow_code: bool = False, env_id: str = ENV_ID, mpc: dict | None = None
+) -> dict:
+    """{name: policy}: hand-written ones by name, agents from ``model_dir`` (:func:`agent_model_files`),
+    MPC variants (:data:`~agents.evaluate.mpc_runs.MPC_VARIANTS`) as :class:`MPCRunner` of ``mpc``
+    (its keyword arguments: ``opts``, ``workers``, ``scheduler``)."""
     from ..hyperparams import ALGOS
     from ..loading import load_agent
 
@@ -116,11 +122,14 @@ def resolve_policies(names, model_dir=None, *, allow_code: bool = False, env_id:
     for name in names:
         if name in HAND_POLICIES:
             out[name] = make_policy(name, env_id=env_id)
+        elif is_mpc(name):
+            out[name] = MPCRunner(name, **(mpc or {}))
         elif name in ALGOS:
             path = agent_model_files(name, env_id, model_dir)[0]
             out[name] = load_agent(name, path, allow_code=allow_code, env_id=env_id)
         else:
-            raise ValueError(f"unknown policy {name!r}; known: {', '.join(POLICY_NAMES)}")
+            known = ", ".join((*POLICY_NAMES, *MPC_VARIANTS))
+            raise ValueError(f"unknown policy {name!r}; known: {known}")
     return out
 
 
@@ -165,6 +174,7 @@ def evaluate(
     allow_code: bool = False,
     bootstrap_seed: int = BOOTSTRAP_SEED,
     n_resamples: int = BOOTSTRAP_RESAMPLES,
+    mpc: dict | None = None,
 ) -> dict:
     """Evaluate ``policies`` in ``scenarios`` of ``env_id``; write the results and figures into ``out_dir``.
 
@@ -184,6 +194,10 @@ def evaluate(
     (:mod:`gull_env.core.outputs`): an existing ``out_dir`` is refused before any work
     unless ``force``, and replaced only when the run has finished. ``allow_code``: the models'
     .json may name any wrapper class (:func:`agents.loading.load_agent`; runs code).
+
+    ``mpc``: the MPC variants' settings (:class:`~agents.evaluate.mpc_runs.MPCRunner`'s ``opts``,
+    ``workers``, ``scheduler``). With the reference MPC and an oracle, evaluation.json adds each
+    policy's ``vs_mpc`` and the ``gap`` decomposition (:mod:`agents.evaluate.gap`).
     """
     if episodes is not None:
         check_episodes(episodes)
@@ -196,7 +210,9 @@ def evaluate(
     if oracle_dir is not None:
         oracles, notes = oracles_for(oracle_dir, env_id, chosen)
     names = default_policies(env_id) if policies is None else policies
-    resolved = resolve_policies(names, model_dir, allow_code=allow_code, env_id=env_id)
+    if any(is_mpc(n) for n in names) and env_id != "GullLanding-v1":
+        raise ValueError(f"--policies: the MPC controls GullLanding-v1 (it senses the airflow), not {env_id}")
+    resolved = resolve_policies(names, model_dir, allow_code=allow_code, env_id=env_id, mpc=mpc)
     models = seed_models(resolved, model_dir, env_id, allow_code)
     mains = {name: agent_model_files(name, env_id, model_dir)[0] for name in models}
     setup = {"oracles": oracles, "seed_models": models, "mains": mains, "notes": list(notes), "out": out}
@@ -214,6 +230,8 @@ def evaluate(
 
 def _run(pol, sc, episodes, record):
     try:
+        if isinstance(pol, MPCRunner):
+            return pol.run(sc, sc.episodes if episodes is None else episodes, record)
         return run_episodes(pol, sc, episodes, record=record)
     except ValueError as exc:
         raise ValueError(f"scenario {sc.name} of {sc.env_id} ({sc.file}): {exc}") from None
@@ -238,8 +256,23 @@ def _evaluate_into(out: Path, resolved: dict, scenarios, episodes, progress, fig
                 run = _run(pol, sc, episodes, TRACED_EPISODES)
                 runs[(name, sc.name)] = run
                 results[name][sc.name] = summarise(run)
+                if isinstance(pol, MPCRunner):
+                    results[name][sc.name]["mpc"] = {"options": pol.record(), "compute": timing_summary(run)}
                 intervals[name][sc.name] = _protocol_metrics(out, name, sc, run, setup, boot, warnings_)
                 bar.update()
+        setup["references"] = {
+            sc.name: reference_record(
+                MPC_REFERENCE, sc, eval_report.episode_rows(runs[(MPC_REFERENCE, sc.name)], False)
+            )
+            for sc in scenarios
+            if (MPC_REFERENCE, sc.name) in runs
+        }
+        for (name, s), run in runs.items():
+            ref = setup["references"].get(s)
+            if ref is not None and name != MPC_REFERENCE:
+                intervals[name][s]["vs_mpc"] = compare_with_oracle(
+                    ref, eval_report.episode_rows(run, False), **boot
+                )[0]
         seeds = _seeds(setup, runs, scenarios, episodes, boot, bar)
     bar.close()
     first = next(iter(resolved), None)
@@ -255,7 +288,9 @@ def _evaluate_into(out: Path, resolved: dict, scenarios, episodes, progress, fig
         name: {s: {**results[name][s], **intervals[name][s]} for s in results[name]} for name in results
     }
     record = {"env_id": env_id, "scenarios": {sc.name: sc.record() for sc in scenarios}, **merged}
-    extra = {"oracle": oracle_rows, "seeds": seeds, "warnings": warnings_}
+    gap = {sc.name: gap_rows(sc.name, merged, oracle_rows.get(sc.name), seeds) for sc in scenarios}
+    gap = {k: v for k, v in gap.items() if v is not None}
+    extra = {"oracle": oracle_rows, "seeds": seeds, "gap": gap, "warnings": warnings_}
     record.update({k: v for k, v in extra.items() if v})  # only when there is something to report
     (out / "evaluation.json").write_text(dumps_json(record, source="evaluation.json"), encoding="utf-8")
     (out / "strategies.json").write_text(dumps_json(strategies, source="strategies.json"), encoding="utf-8")
@@ -295,9 +330,14 @@ def _seeds(setup: dict, runs: dict, scenarios, episodes, boot: dict, bar) -> dic
         return summarise(run)
 
     def compare(name, run):
-        if name not in oracles:
-            return None
-        return compare_with_oracle(oracles[name], eval_report.episode_rows(run, programs=False), **boot)[0]
+        rows = eval_report.episode_rows(run, programs=False)
+        vs = compare_with_oracle(oracles[name], rows, **boot)[0] if name in oracles else {}
+        ref = setup.get("references", {}).get(name)
+        if ref is not None:
+            vs_mpc = compare_with_oracle(ref, rows, **boot)[0]
+            vs["speed_regret_vs_mpc_median_mps"] = vs_mpc["speed_regret_median_mps"]
+            vs["success_minus_mpc"] = vs_mpc["policy_success_common"] - vs_mpc["oracle_success_common"]
+        return vs or None
 
     return evaluate_seeds(
         setup["seed_models"],

@@ -19,6 +19,8 @@ __all__ = ["SEED_METRICS", "SEED_ORACLE_METRICS", "agent_model_files", "seed_mod
 SEED_METRICS = ("success_rate", "miss_median_m", "speed_median_mps")
 #: with --oracle, also these of each seed's comparison (agents.evaluate.oracle_compare.compare_with_oracle)
 SEED_ORACLE_METRICS = ("speed_regret_median_mps", "success_ratio")
+#: and against the reference MPC, when it is evaluated (agents.evaluate.gap)
+SEED_MPC_METRICS = ("speed_regret_vs_mpc_median_mps", "success_minus_mpc")
 
 
 def seed_models(names, model_dir, env_id: str, allow_code: bool) -> dict:
@@ -58,7 +60,9 @@ def evaluate_seeds(models: dict, mains: dict, scenarios, boot: dict, *, run, met
                 row = {key: m[key] for key in SEED_METRICS}
                 vs = compare(sc.name, r)
                 if vs is not None:
-                    row.update({key: vs[key] for key in SEED_ORACLE_METRICS})
+                    row.update(
+                        {key: vs[key] for key in (*SEED_ORACLE_METRICS, *SEED_MPC_METRICS) if key in vs}
+                    )
                 per_seed[str(k)][sc.name] = row
         out[algo] = {
             "files": {str(k): str(p) for k, (p, _) in by_seed.items()},
@@ -76,7 +80,7 @@ def evaluate_seeds(models: dict, mains: dict, scenarios, boot: dict, *, run, met
 def _iqm_of(per_seed: dict, scenario: str, boot: dict) -> dict:
     """{metric: {iqm, ci95, n_seeds}} of one scenario, for every metric that each seed has."""
     out = {}
-    for key in (*SEED_METRICS, *SEED_ORACLE_METRICS):
+    for key in (*SEED_METRICS, *SEED_ORACLE_METRICS, *SEED_MPC_METRICS):
         values = [rows[scenario].get(key) for rows in per_seed.values()]
         if not values or any(v is None for v in values):
             continue

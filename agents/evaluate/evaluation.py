@@ -77,6 +77,7 @@ OUTPUT_FILES = (
     "trajectories.png",
     "distributions.png",
     "strategies.json",
+    "gap.png",
     "episodes/*.json",  # one per policy and scenario: episodes/POLICY.SCENARIO.json
 )
 #: the most episodes per scenario that ``gull evaluate`` runs (each policy's in one vector env)
@@ -301,6 +302,8 @@ def _evaluate_into(out: Path, resolved: dict, scenarios, episodes, progress, fig
     (out / "evaluation.md").write_text(table, encoding="utf-8")
     if figures:
         _figures(out, runs, list(resolved), scenarios, oracles.get("nominal"))
+        if gap:
+            gap_figure_of(out)
     return {"results": results, "intervals": intervals, "strategies": strategies, **extra}
 
 
@@ -363,6 +366,29 @@ def _figures(out: Path, runs: dict, names: list, scenarios, nominal_oracle) -> N
     eval_figures.alpha_figure(out / "alpha_traces.png", runs, names, flight, oracle=oracle)
     eval_figures.trajectory_figure(out / "trajectories.png", runs, names, flight)
     eval_figures.distribution_figure(out / "distributions.png", runs, names, [sc.name for sc in scenarios])
+
+
+def gap_figure_of(out) -> Path:
+    """``out``/gap.png from ``out``/evaluation.json's ``gap`` and the regrets in its episode files
+    (``gull evaluate`` calls it; so can anyone with an evaluation directory)."""
+    from gull_env.core.files import load_json
+
+    from . import figures as eval_figures
+
+    out = Path(out)
+    gap = load_json(out / "evaluation.json", limit_bytes=64 * 1024 * 1024)["gap"]
+    regrets = {}
+    for s, entry in gap.items():
+        regrets[s] = {}
+        for row in entry["rows"]:
+            f = out / "episodes" / f"{row['row']}.{s}.json"
+            if f.is_file():
+                eps = load_json(f, limit_bytes=256 * 1024 * 1024)["episodes"]
+                regrets[s][row["row"]] = [
+                    e["speed_regret_mps"] for e in eps if e.get("speed_regret_mps") is not None
+                ]
+    eval_figures.gap_figure(out / "gap.png", gap, regrets)
+    return out / "gap.png"
 
 
 def table_outcomes(env_id: str) -> tuple[str, ...]:

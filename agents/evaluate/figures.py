@@ -266,3 +266,46 @@ def distribution_figure(path, runs, names, scenarios):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def gap_figure(path, gap: dict, regrets: dict) -> None:
+    """The gap decomposition: per scenario, each row's success with its interval (left) and every
+    episode's touchdown-speed regret against the oracle where both succeed, with the median (right).
+
+    ``gap``: evaluation.json's ``gap``; ``regrets``: {scenario: {row: per-episode regrets [m/s]}}.
+    Nothing is clipped: the regret axis spans every point.
+    """
+    scenarios = list(gap)
+    fig, axes = plt.subplots(len(scenarios), 2, figsize=(11, 3.2 + 2.2 * len(scenarios)), squeeze=False)
+    rng = np.random.default_rng(0)  # jitter of the strip plot only
+    for (ax_s, ax_r), name in zip(axes, scenarios, strict=True):
+        rows = gap[name]["rows"]
+        y = np.arange(len(rows))[::-1]
+        for yi, r in zip(y, rows, strict=True):
+            lo, hi = r["success_ci95"]
+            p = 100 * r["success_rate"]
+            colour = (
+                "black" if r["row"] == "oracle" else ("tab:red" if r["row"].startswith("mpc") else "tab:blue")
+            )
+            ax_s.errorbar(p, yi, xerr=[[p - 100 * lo], [100 * hi - p]], fmt="o", color=colour, capsize=3)
+            pts = np.asarray(regrets.get(name, {}).get(r["row"], []), dtype=float)
+            if pts.size:
+                ax_r.plot(pts, yi + rng.uniform(-0.25, 0.25, pts.size), ".", ms=3, alpha=0.4, color=colour)
+                ax_r.plot(np.median(pts), yi, "|", ms=16, mew=2.5, color="black")
+        labels = [f"{r['row']} ({r['kind']})" for r in rows]
+        for ax in (ax_s, ax_r):
+            ax.set_yticks(y)
+            ax.set_ylim(-0.7, len(rows) - 0.3)
+            ax.grid(axis="x", alpha=0.3)
+        ax_s.set_yticklabels(labels, fontsize=8)
+        ax_r.set_yticklabels([])
+        ax_s.set_xlabel("success [%] (Wilson 95 %; IQM rows: bootstrap over seeds)")
+        ax_r.set_xlabel("speed regret vs oracle where both succeed [m/s]; |: median")
+        ax_r.axvline(0.0, color="gray", lw=0.8)
+        n = rows[0]["n_episodes"]
+        ax_s.set_title(f"{name}: {n} episodes, the same seeds for every row", fontsize=10, loc="left")
+    fig.suptitle("The gap to the oracle: foresight (oracle vs MPC), model (MPC variants), learning (agents)")
+    fig.text(0.01, 0.005, NOTE, fontsize=7, color="gray")
+    fig.tight_layout(rect=(0, 0.02, 1, 0.97))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

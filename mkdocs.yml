@@ -83,6 +83,7 @@ nav:
       - The reference flight: explanation/reference-flight.md
       - The wind-aware fit: explanation/fit.md
       - The oracle: explanation/oracle.md
+      - The causal MPC and the gap: explanation/mpc.md
       - Agents: explanation/agents.md
       - Security, outputs and errors: explanation/security.md
       - Benchmarks: explanation/benchmarks.md

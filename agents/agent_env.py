@@ -11,6 +11,7 @@ import importlib
 import warnings
 
 from gull_env import ENV_ID
+from gull_env.envs.config import WIND_KWARGS
 
 __all__ = [
     "DEFAULT_WRAPPERS",
@@ -31,18 +32,7 @@ DEFAULT_WRAPPERS = [
     "agents.wrappers.ScaledObservation",
 ]
 #: the env keywords that make wind (steady, random, turbulence, gusts)
-WIND_KEYS = (
-    "wind_mps",
-    "wind_random_mps",
-    "turbulence",
-    "turbulence_intensity",
-    "gust_mps",
-    "gust_start_s",
-    "gust_length_s",
-    "gust_range_mps",
-    "gust_start_range_s",
-    "gust_length_range_s",
-)
+WIND_KEYS = WIND_KWARGS
 
 
 def still_air(env_kwargs: dict) -> dict:

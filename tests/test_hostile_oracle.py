@@ -18,7 +18,7 @@ import gull_env  # noqa: F401  (registers the envs)
 from agents.evaluate.oracle_compare import load_oracle, oracles_for
 from gull_env.cli import main
 from gull_env.control import oracle_run
-from gull_env.control.oracle import OracleOptions, _Pool, limit_rate
+from gull_env.control.oracle import OracleOptions, ProgramPool, limit_rate
 from gull_env.control.oracle_episode import ENV_CLASSES, EpisodeSpec
 from gull_env.control.oracle_run import (
     MAX_EPISODES,
@@ -270,13 +270,13 @@ def test_the_pool_holds_warm_starts_to_the_rate_limit():
     winner of issue 38's 70.6 rad/s program) is held to the limit before it is replayed."""
     spec = EpisodeSpec(V1, {}, None, {"nominal": True})
     step = 2.0 / 59.94
-    pool = _Pool(spec, 120, "min_speed", 0.0, step)
+    pool = ProgramPool(spec, 120, "min_speed", 0.0, step)
     jump = np.where(np.arange(120) < 40, math.pi / 8, 1.8)
     pool.add([jump, np.full(120, 0.3)], "warm")
     assert len(pool.programs) == 2
     for prog in pool.programs:
         assert np.max(np.abs(np.diff(prog))) <= step * (1 + 1e-9)
-    free = _Pool(spec, 120, "min_speed", 0.0)  # no limit: the program is kept as given
+    free = ProgramPool(spec, 120, "min_speed", 0.0)  # no limit: the program is kept as given
     free.add([jump], "warm")
     assert np.array_equal(free.programs[0], jump)
 

@@ -275,3 +275,21 @@ def test_every_variant_changes_one_thing_of_the_true_model():
         }
         assert differs == set(change), name
     assert math.isclose(MPCRunner("mpc-coef-10").opts.coef_scale, 0.9)
+
+
+def test_the_wind_forecasts_hold_filter_and_ignore_the_estimates():
+    steps = [np.array([1.0, 0.0])] + [np.array([0.0, 0.0])] * 5
+    hold, filt, still = (MPCController({}, MPCOptions(wind_model=w)) for w in ("hold", "filter", "still"))
+    got = {c.opts.wind_model: [c._forecast(w).copy() for w in steps] for c in (hold, filt, still)}
+    np.testing.assert_array_equal(got["hold"][-1], [0.0, 0.0])
+    a = 1.0 - math.exp(-hold.dt / 0.1)  # the filter's gain per frame
+    np.testing.assert_allclose(got["filter"][-1], [(1.0 - a) ** 5, 0.0])
+    assert all(not f.any() for f in got["still"])
+
+
+def test_the_horizon_limits_the_frames_a_plan_may_take():
+    c = MPCController({}, MPCOptions(horizon_frames=7))
+    spec, ep = c._episode(np.array([0.0, 3.0, 5.0, -0.2, 0.3]), np.zeros(2))
+    assert ep.config.max_frames == 7 and ep.wind.shape == (7, 2)
+    c.frame = c.max_frames - 3  # near the time limit: what is left
+    assert c._episode(np.array([0.0, 3.0, 5.0, -0.2, 0.3]), np.zeros(2))[1].config.max_frames == 3

@@ -27,7 +27,7 @@ from .criterion import (
 from .oracle import (
     FAILED,
     OracleOptions,
-    _Pool,
+    ProgramPool,
     check_objective,
     check_rate_limit,
     search_pool,
@@ -148,7 +148,7 @@ def windowed(spec: EpisodeSpec, window) -> EpisodeSpec:
     return replace(spec, env_kwargs={**spec.env_kwargs, "safe_speed_mps": float(window[1])})
 
 
-class _WindowPool(_Pool):
+class _WindowPool(ProgramPool):
     """The search's pool, with a success slower than ``low`` [m/s] ranked as a failure."""
 
     def __init__(self, *args, low: float, **kwargs):

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..envs.config import DRAW_KWARGS, WIND_KWARGS
 from ..envs.layout import (
     OBS_AIR_PATH_ANGLE,
     OBS_AIRSPEED,
@@ -41,7 +42,7 @@ from ..envs.layout import (
     OBS_VZ,
 )
 from ..envs.registration import ENV_ID_V1
-from .oracle import OracleOptions, _Pool, search_pool
+from .oracle import OracleOptions, ProgramPool, search_pool
 from .oracle_episode import ENV_CLASSES, Episode, EpisodeSpec, setup_episode, warm_programs
 from .oracle_solve import solve_event
 
@@ -50,25 +51,9 @@ __all__ = ["MPCOptions", "MPCController", "MPCPolicy", "WIND_MODELS", "wind_esti
 #: the wind forecasts: ``hold`` the last estimate, ``filter`` an exponential filter of the estimates
 #: (time constant ``wind_filter_s``), ``still`` still air whatever the airflow says (a wrong model)
 WIND_MODELS = ("hold", "filter", "still")
-#: env keywords that draw or describe the episode's randomness: the model has none of them
-RANDOM_KWARGS = (
-    "init_speed_frac",
-    "init_height_m",
-    "init_x_m",
-    "init_path_angle_rad",
-    "wind_random_mps",
-    "turbulence",
-    "turbulence_intensity",
-    "gust_mps",
-    "gust_start_s",
-    "gust_length_s",
-    "gust_range_mps",
-    "gust_start_range_s",
-    "gust_length_range_s",
-    "obs_noise_std",
-    "airflow_noise_std",
-    "render_mode",
-)
+#: env keywords the model leaves out: the episode's draws, gust and turbulence, and rendering (its steady
+#: wind_mps stays: the nominal plan's wind; every re-plan puts the forecast there)
+RANDOM_KWARGS = (*(k for k in WIND_KWARGS if k != "wind_mps"), *DRAW_KWARGS, "render_mode")
 #: the oracle's search options of the first plan and of a fallback search
 FIRST_PLAN = OracleOptions(n_random=4, n_starts=1)
 #: the model's nominal plans, by model (MPCController._nominal)
@@ -197,7 +182,7 @@ class MPCController:
         if key not in _NOMINAL:
             spec = EpisodeSpec(self.env_id, self.model, None, {"nominal": True})
             ep = setup_episode(spec)
-            pool = _Pool(spec, int(ep.config.max_frames), "min_speed", 0.0)
+            pool = ProgramPool(spec, int(ep.config.max_frames), "min_speed", 0.0)
             pool.add(list(warm_programs(ep, FIRST_PLAN.n_random, 0)), "warm")
             search_pool(pool, ep, spec, FIRST_PLAN, "min_speed", 0.0)
             best = pool.best()
@@ -214,7 +199,7 @@ class MPCController:
         if first:
             self.plan, self.event_segment = self._nominal()
             self.plan_frame = self.frame
-        pool = _Pool(spec, n, "min_speed", 0.0)
+        pool = ProgramPool(spec, n, "min_speed", 0.0)
         shift = self.frame - self.plan_frame
         last = self.plan[min(shift, self.plan.size - 1) :]
         pool.add([last], "last plan")

@@ -30,6 +30,7 @@ from .oracle_solve import solve_event
 
 __all__ = [
     "OracleOptions",
+    "ProgramPool",
     "search_pool",
     "DEFAULT_OPTIONS",
     "THOROUGH_OPTIONS",
@@ -46,7 +47,7 @@ __all__ = [
 MAX_STEP = 32
 #: while nothing has succeeded, the search steps FAIL_STEP sub-steps at a time, further out after each miss
 FAIL_STEP = 4
-#: sort keys from here up are failures (_Pool.key); among them, a gain counts from FAIL_GAIN (m, m/s)
+#: sort keys from here up are failures (ProgramPool.key); among them, a gain counts from FAIL_GAIN (m, m/s)
 FAILED = 1e3
 FAIL_GAIN = 1e-3
 #: event sub-steps solved at most in one search
@@ -146,8 +147,9 @@ def _pad(programs: list, length: int) -> np.ndarray:
     )
 
 
-class _Pool:
-    """Every program tried, its replay in the env, and how it was found."""
+class ProgramPool:
+    """Every program tried, its replay in the env, and how it was found (the search's candidates;
+    the flight comparison and the causal MPC rank theirs in one too)."""
 
     def __init__(self, spec: EpisodeSpec, n_max: int, objective: str, lam: float, step: float | None = None):
         self.spec, self.n_max, self.objective, self.lam = spec, n_max, objective, lam
@@ -188,7 +190,9 @@ class _Pool:
         return chosen
 
 
-def _search(pool: _Pool, ep: Episode, i_start: int, opts: OracleOptions, seen: dict, smooth: bool) -> None:
+def _search(
+    pool: ProgramPool, ep: Episode, i_start: int, opts: OracleOptions, seen: dict, smooth: bool
+) -> None:
     """Solves from pool program ``i_start``: at its own event sub-step, then a line search over that sub-step.
 
     In each direction the step doubles while the objective improves (up to MAX_STEP sub-steps),
@@ -255,7 +259,7 @@ def solve_episode(
     check_rate_limit(ep.config, opts)
     n_max = int(ep.config.max_frames)
     rate = opts.max_alpha_rate_radps
-    pool = _Pool(spec, n_max, objective, lam, None if rate is None else rate * ep.config.frame_dt_s)
+    pool = ProgramPool(spec, n_max, objective, lam, None if rate is None else rate * ep.config.frame_dt_s)
     pool.add(list(warm_programs(ep, opts.n_random, 0 if spec.seed is None else int(spec.seed))), "warm")
     given = [np.asarray(w, dtype=np.float64) for w in warm if len(w)]
     if given:

@@ -28,7 +28,39 @@ from .layout import (
 )
 from .wind import TURBULENCE_LEVELS, dryden_parameters
 
-__all__ = ["LandingConfig", "frames_in", "DEFAULT_MAX_FRAMES", "V0_START_M", "V0_BUOY_M", "V0_ALPHA0_RAD"]
+__all__ = [
+    "LandingConfig",
+    "frames_in",
+    "DEFAULT_MAX_FRAMES",
+    "V0_START_M",
+    "V0_BUOY_M",
+    "V0_ALPHA0_RAD",
+    "WIND_KWARGS",
+    "DRAW_KWARGS",
+]
+
+#: the env keywords that make wind (steady, random, turbulence, gusts; some are v1's only)
+WIND_KWARGS = (
+    "wind_mps",
+    "wind_random_mps",
+    "turbulence",
+    "turbulence_intensity",
+    "gust_mps",
+    "gust_start_s",
+    "gust_length_s",
+    "gust_range_mps",
+    "gust_start_range_s",
+    "gust_length_range_s",
+)
+#: and those that draw the start or add sensor noise
+DRAW_KWARGS = (
+    "init_speed_frac",
+    "init_height_m",
+    "init_x_m",
+    "init_path_angle_rad",
+    "obs_noise_std",
+    "airflow_noise_std",
+)
 
 
 def frames_in(time_limit_s: float, control_hz: float) -> int:

@@ -30,6 +30,8 @@ PAGES = {
         "evaluate-v0",
         "evaluate-v1",
         "evaluate-v1-goals",
+        "gap",
+        "gap-shares",
         "training",
     ),
 }
@@ -272,6 +274,45 @@ def v1_goals_table(ev: dict) -> str:
     return table(header, rows)
 
 
+GAP_SCENARIOS = ("randomized", "windy")
+
+
+def _mps(x) -> str:
+    return "–" if x is None else f"{x:+.3f}"
+
+
+def gap_table(ev: dict) -> str:
+    """The decomposition's rows: success [Wilson or IQM interval], regret vs oracle and vs mpc."""
+    gap = ev["gap"]
+    header = ["row", "kind"]
+    for sc in GAP_SCENARIOS:
+        header += [f"{sc}: success", f"{sc}: regret vs oracle / vs mpc [m/s]"]
+    names = [r["row"] for r in gap[GAP_SCENARIOS[0]]["rows"]]
+    rows = []
+    for name in names:
+        cells = [name, next(r for r in gap[GAP_SCENARIOS[0]]["rows"] if r["row"] == name)["kind"]]
+        for sc in GAP_SCENARIOS:
+            r = next(x for x in gap[sc]["rows"] if x["row"] == name)
+            cells.append(pct_ci(r["success_rate"], r["success_ci95"]))
+            vs_m = "" if name in ("oracle", "mpc") else f" / {_mps(r.get('regret_vs_mpc_median_mps'))}"
+            vs_o = "0" if name == "oracle" else _mps(r.get("regret_vs_oracle_median_mps"))
+            cells.append(vs_o + vs_m)
+        rows.append(cells)
+    return table(header, rows)
+
+
+def gap_shares(ev: dict) -> str:
+    """The shares of the gap, in success points (positive: the first row does better)."""
+    gap = ev["gap"]
+    keys = list(gap[GAP_SCENARIOS[0]]["shares"])
+    keys = [k for k in keys if k.endswith("points") or "_points[" in k]
+    rows = []
+    for k in keys:
+        what = k.replace("_points", "").replace("[", " (").replace("]", ")")
+        rows.append([what] + [f"{gap[sc]['shares'][k]:+.1f} points" for sc in GAP_SCENARIOS])
+    return table(["share", *GAP_SCENARIOS], rows)
+
+
 def training_table(records: dict[str, dict]) -> str:
     """Training wall time of every committed model (its .json's wall_time_s), budget 15 min."""
     rows = [(f"`{name}`", f"{r['timesteps']:,}", f"{r['wall_time_s']:.0f} s") for name, r in records.items()]
@@ -297,7 +338,10 @@ def build_blocks() -> dict[str, str]:
         sweep_rows = list(csv.DictReader(f))
     ev0 = _json(RESULTS / "evaluate-v0" / "evaluation.json")
     ev1 = _json(RESULTS / "evaluate-v1" / "evaluation.json")
+    gap = _json(RESULTS / "gap-v1" / "evaluation.json")
     return {
+        "gap": gap_table(gap),
+        "gap-shares": gap_shares(gap),
         "reproduce": reproduce_table(_json(RESULTS / "reproduce" / "summary.json"), sweep_rows),
         "fit": fit_table(_json(RESULTS / "fit" / "fit.json")),
         "fit-summary": fit_summary(_json(RESULTS / "fit" / "fit.json")),

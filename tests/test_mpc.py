@@ -117,12 +117,10 @@ def test_one_episode_jobs_are_the_rows_of_the_batched_run():
 
 
 # ---- causality, landing, replay -----------------------------------------------------------------
-def _fly(env_kwargs, controller_kwargs=None, frames=None):
+def _fly(env_kwargs, frames=None):
     """(commands, observations) of the MPC flying the nominal start of an env with ``env_kwargs``."""
     env = GullLandingV1Env(**env_kwargs)
-    c = MPCController(
-        controller_kwargs if controller_kwargs is not None else env_kwargs, MPCOptions(replan_every=2)
-    )
+    c = MPCController(env_kwargs, MPCOptions(replan_every=2))
     obs, _ = env.reset(options={"nominal": True})
     commands, seen = [], [obs.copy()]
     for _ in range(frames or env.config.max_frames):

@@ -58,9 +58,9 @@ RANDOM_KWARGS = (*(k for k in WIND_KWARGS if k != "wind_mps"), *DRAW_KWARGS, "re
 FIRST_PLAN = OracleOptions(n_random=4, n_starts=1)
 #: the model's nominal plans, by model (MPCController._nominal)
 _NOMINAL: dict = {}
-#: a re-plan that fails in the model tries at most this many neighbouring event sub-steps, and only
+#: a re-plan that fails in the model tries the event this many sub-steps away (nearest first), and only
 #: if the re-plan before it succeeded in the model
-FALLBACK_SOLVES = 4
+FALLBACK_STEPS = (1, -1, 2, -2)
 #: of a re-plan from the last plan: the exact pieces only, fewer rounds
 REPLAN = OracleOptions(n_starts=1, smooth_start=False, mode_rounds=2, max_iter=60)
 
@@ -130,7 +130,6 @@ class MPCController:
         self.env_id, self.opts = env_id, opts or MPCOptions()
         opts = self.opts
         cfg = ENV_CLASSES[env_id].config_class(**env_kwargs)
-        self.true_config = cfg
         self.model = model_kwargs(env_kwargs, cfg, opts)
         base = ENV_CLASSES[env_id].config_class(**self.model)
         self.kp = base.kernel_params()  # fixed: one NLP per size for the whole run (the wind is a parameter)
@@ -220,9 +219,9 @@ class MPCController:
 
     def _neighbours(self, pool, ep: Episode, m: int, program: np.ndarray) -> None:
         """The model says the plan fails: solve with the event in the sub-steps next to ``m``
-        (nearest first, at most FALLBACK_SOLVES), until one succeeds in the model."""
+        (FALLBACK_STEPS away, nearest first), until one succeeds in the model."""
         n_seg = int(ep.config.max_frames) * self.substeps
-        for d in (1, -1, 2, -2, 4, -4)[:FALLBACK_SOLVES]:
+        for d in FALLBACK_STEPS:
             if not 1 <= m + d < n_seg:
                 continue
             found = solve_event(ep, m + d, "min_speed", 0.0, REPLAN, program, False)
